@@ -1,0 +1,1 @@
+pointmaze-umaze/difo.yaml

@@ -1,0 +1,1 @@
+pointmaze/difo.yaml

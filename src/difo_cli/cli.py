@@ -1,0 +1,186 @@
+"""The ``difo`` command line: thin commands over the library. Only this module prints."""
+
+from __future__ import annotations
+
+import math
+import shlex
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from difo_cli.errors import DifoError
+
+app = typer.Typer(help="Imitation learning from observation: collect demos, train DIFO, evaluate.",
+                  no_args_is_help=True, add_completion=False)
+console = Console()
+err_console = Console(stderr=True)
+
+DatasetsOpt = Annotated[Path, typer.Option("--datasets", envvar="DIFO_DATASETS",
+                                           help="Root of the demo datasets (Minari root).")]
+RunsOpt = Annotated[Path, typer.Option("--runs", envvar="DIFO_RUNS", help="Root of run directories.")]
+
+
+@contextmanager
+def _user_errors() -> Iterator[None]:
+    """Render a DifoError as one line and exit 2; anything else is a bug and keeps its traceback."""
+    try:
+        yield
+    except DifoError as err:
+        err_console.print(f"[bold red]error:[/] {err}", soft_wrap=True, highlight=False)
+        raise typer.Exit(2) from None
+
+
+def _command() -> str:
+    return shlex.join(["difo", *sys.argv[1:]])
+
+
+@app.command()
+def tasks() -> None:
+    """List the tasks, their envs, horizons and paper demo counts."""
+    from difo_cli.envs.registry import TASKS
+
+    table = Table("task", "env id", "state", "horizon", "metric", "demos", "description")
+    for t in TASKS.values():
+        table.add_row(t.name, t.env_id, str(t.obs_dim), str(t.horizon), t.metric, str(t.n_demos),
+                      t.description)
+    console.print(table)
+
+
+@app.command()
+def methods() -> None:
+    """List the methods a recipe's ``method.name`` can choose."""
+    from difo_cli.methods.registry import METHODS
+
+    table = Table("method", "reads expert actions", "description")
+    for m in METHODS.values():
+        table.add_row(m.name, "yes (privileged)" if m.uses_expert_actions else "no", m.description)
+    console.print(table)
+
+
+@app.command()
+def collect(
+    task: Annotated[str, typer.Argument(help="Task name (see `difo tasks`).")],
+    episodes: Annotated[int | None, typer.Option(help="Demos to keep (default: the paper's).")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the expert and its envs.")] = 0,
+    force: Annotated[bool, typer.Option(help="Overwrite an existing dataset.")] = False,
+    datasets: DatasetsOpt = Path("datasets"),
+) -> None:
+    """Run the task's expert and save its successful episodes as a demo dataset."""
+    with _user_errors():
+        from difo_cli.experiment import collect_demos
+
+        result, path = collect_demos(task, episodes, seed, force, datasets, _command())
+        meta = result.demos.metadata
+        rate = meta.get("measured_success")
+        console.print(f"kept {len(result.demos.trajectories)} demos "
+                      f"({result.demos.n_transitions} transitions) → {path}")
+        if rate is not None:
+            console.print(f"expert success {rate:.1%} over {result.n_attempted} episodes; "
+                          f"dropped {result.n_attempted - len(result.demos.trajectories)} "
+                          f"({result.n_attempted - result.n_successful} failed)")
+
+
+def _progress_printer(progress: Progress, task_id: object):  # type: ignore[no-untyped-def]
+    def update(p) -> None:  # type: ignore[no-untyped-def]
+        info = f"{p.steps_per_s:6.0f} steps/s"
+        if not math.isnan(p.train_success_rate):
+            info += f"  train success {p.train_success_rate:5.1%}"
+        elif not math.isnan(p.train_return_mean):
+            info += f"  train return {p.train_return_mean:8.3f}"
+        if p.last_eval is not None:
+            e = p.last_eval
+            info += (f"  eval success {e.success_rate:5.1%}" if not math.isnan(e.success_rate)
+                     else f"  eval return {e.return_mean:8.3f}")
+        progress.update(task_id, completed=p.env_steps, info=info)  # type: ignore[arg-type]
+
+    return update
+
+
+@app.command()
+def train(
+    recipe_path: Annotated[Path, typer.Argument(metavar="RECIPE", help="Recipe YAML file.")],
+    seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1, one after another.")] = None,
+    seed: Annotated[int | None, typer.Option(help="Run this one seed.")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="Override: key.path=value.")] = None,
+    collect_missing: Annotated[bool, typer.Option(
+        "--collect", help="Collect the task's demos first if they are missing.")] = False,
+    runs: RunsOpt = Path("runs"),
+    datasets: DatasetsOpt = Path("datasets"),
+) -> None:
+    """Train a recipe for one or more seeds; each seed gets its own run directory."""
+    with _user_errors():
+        from difo_cli import recipes
+        from difo_cli.experiment import ensure_demos, train as train_one
+
+        if seeds is not None and seed is not None:
+            raise DifoError("give either --seeds N or --seed S, not both")
+        recipe = recipes.load(recipe_path, set_ or [])
+        seed_list = list(range(seeds)) if seeds is not None else [seed] if seed is not None else recipe.seeds
+        if collect_missing:
+            ensure_demos(recipe, datasets, _command())
+        results = []
+        for s in seed_list:
+            columns = [TextColumn(f"seed {s}"), BarColumn(), TextColumn("{task.completed:>9,.0f}/"
+                       "{task.total:,.0f}"), TimeElapsedColumn(), TimeRemainingColumn(),
+                       TextColumn("{task.fields[info]}")]
+            with Progress(*columns, console=console, transient=False) as bar:
+                tid = bar.add_task("train", total=recipe.budget.env_steps, info="")
+                run, result = train_one(recipe, s, runs, datasets, _command(),
+                                        _progress_printer(bar, tid))
+            console.print(f"seed {s}: {run.path}")
+            results.append((s, run, result))
+        _print_results(results, "final evaluation")
+
+
+def _fmt(values: list[float]) -> str:
+    arr = np.asarray(values, dtype=float)
+    if np.isnan(arr).all():
+        return "–"
+    return f"{np.nanmean(arr):.3f} ± {np.nanstd(arr):.3f}"
+
+
+def _print_results(results: list, title: str) -> None:  # type: ignore[type-arg]
+    table = Table("seed", "return", "success", "episodes", "run", title=title)
+    for s, run, r in results:
+        table.add_row(str(s), f"{r.return_mean:.3f} ± {r.return_std:.3f}",
+                      "–" if math.isnan(r.success_rate) else f"{r.success_rate:.1%}",
+                      str(r.n_episodes), str(run.path))
+    if len(results) > 1:
+        table.add_section()
+        table.add_row("mean ± std", _fmt([r.return_mean for *_, r in results]),
+                      _fmt([r.success_rate for *_, r in results]), "", f"{len(results)} seeds")
+    console.print(table)
+
+
+@app.command(name="eval")
+def eval_(
+    run_dir: Annotated[Path, typer.Argument(help="A run directory, or a folder of runs (all seeds).")],
+    episodes: Annotated[int, typer.Option(help="Episodes per run.")] = 50,
+    checkpoint: Annotated[str, typer.Option(help="best or last.")] = "best",
+    deterministic: Annotated[bool, typer.Option(help="Deterministic actions.")] = True,
+    seed: Annotated[int, typer.Option(help="Seed of the evaluation envs.")] = 12345,
+) -> None:
+    """Reload runs from a checkpoint and report return and success."""
+    with _user_errors():
+        from difo_cli.experiment import evaluate_run
+        from difo_cli.runs import RunDir
+
+        if checkpoint not in ("best", "last"):
+            raise DifoError(f"--checkpoint {checkpoint!r}: choose 'best' or 'last'")
+        results = []
+        for run in RunDir.find(run_dir):
+            result = evaluate_run(run, episodes, checkpoint, deterministic, seed)
+            results.append((run.meta().get("seed", "?"), run, result))
+        _print_results(results, f"evaluation of '{checkpoint}' checkpoints")
+
+
+if __name__ == "__main__":
+    app()

@@ -1,0 +1,1 @@
+"""Diffusion building blocks (pure torch): the DDPM noise schedule and denoiser networks."""

@@ -1,0 +1,1 @@
+"""Tasks: gymnasium environments with the paper's flat observations and fixed horizons."""

@@ -1,0 +1,1 @@
+"""Scripted or learned experts that produce each task's demonstrations."""

@@ -1,0 +1,122 @@
+"""The task table: what env a task name builds, how its observation is flattened, its horizon,
+how success is read, which expert collects its demos and how many the paper used."""
+
+from __future__ import annotations
+
+import contextlib
+import difflib
+import io
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import partial
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+
+from difo_cli.envs.wrappers import Float32Obs, FlattenDictObs, SuccessInfo, flatten_obs
+from difo_cli.errors import TaskError
+
+_GOAL_KEYS = ("observation", "desired_goal", "achieved_goal")
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    name: str
+    env_id: str
+    description: str
+    horizon: int
+    obs_dim: int
+    metric: Literal["success", "return"]
+    expert: str
+    n_demos: int
+    obs_keys: tuple[str, ...] | None = None
+    success_key: str | None = None
+    sticky_success: bool = False
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def dataset_id(self) -> str:
+        """Where ``difo collect`` writes this task's demos, relative to the datasets root."""
+        return f"difo/{self.name}/expert-v0" if self.expert != "sine" else "difo/sine/expert.npz"
+
+    def flatten(self, obs: Any) -> np.ndarray:
+        """Turn a raw (possibly dict, possibly batched) observation into the flat state."""
+        flat = flatten_obs(obs, self.obs_keys)
+        if flat.shape[-1] != self.obs_dim:
+            raise ValueError(f"flat observation has {flat.shape[-1]} features, task "
+                             f"'{self.name}' expects {self.obs_dim}")
+        return flat
+
+    @property
+    def collect_command(self) -> str:
+        return f"difo collect {self.name}"
+
+
+TASKS: dict[str, TaskSpec] = {
+    t.name: t
+    for t in [
+        TaskSpec(
+            name="sine", env_id="difo/Sine-v0", horizon=1, obs_dim=1, metric="return",
+            expert="sine", n_demos=25_000,
+            description="1-D toy (appendix): reach s' = f(s) in one step; return = −|s' − f(s)|",
+        ),
+        TaskSpec(
+            name="pointmaze", env_id="PointMaze_MediumDense-v3", horizon=600, obs_dim=8,
+            metric="success", expert="pointmaze", n_demos=60, obs_keys=_GOAL_KEYS,
+            success_key="success",
+            description="PointMaze Medium, 8-d state, success = within 0.45 of goal at step 600",
+        ),
+        TaskSpec(
+            name="pointmaze-umaze", env_id="PointMaze_UMazeDense-v3", horizon=300, obs_dim=8,
+            metric="success", expert="pointmaze", n_demos=60, obs_keys=_GOAL_KEYS,
+            success_key="success",
+            description="PointMaze U-maze (CPU-sized variant), success at step 300",
+        ),
+    ]
+}
+
+_registered = False
+
+
+def _register() -> None:
+    global _registered
+    if _registered:
+        return
+    # gymnasium_robotics prints a notice about Adroit v1 rewards to stderr on import; difo's
+    # tasks do not learn from env rewards, so it would only confuse.
+    with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
+        warnings.simplefilter("ignore")
+        import gymnasium_robotics
+
+    gym.register_envs(gymnasium_robotics)
+    if "difo/Sine-v0" not in gym.registry:
+        gym.register("difo/Sine-v0", entry_point="difo_cli.envs.sine:SineEnv")
+    _registered = True
+
+
+def get_task(name: str) -> TaskSpec:
+    if name in TASKS:
+        return TASKS[name]
+    close = difflib.get_close_matches(name, list(TASKS), n=1)
+    hint = f"did you mean '{close[0]}'? " if close else ""
+    raise TaskError(f"unknown task '{name}'; {hint}run `difo tasks` to list them")
+
+
+def make_env(spec: TaskSpec, render_mode: str | None = None) -> gym.Env[np.ndarray, np.ndarray]:
+    """Build the task's env: flat float32 Box obs, fixed horizon, ``info['is_success']``."""
+    _register()
+    env: gym.Env[Any, Any] = gym.make(
+        spec.env_id, max_episode_steps=spec.horizon, render_mode=render_mode,
+        **dict(spec.env_kwargs),
+    )
+    env = FlattenDictObs(env, spec.obs_keys) if spec.obs_keys else Float32Obs(env)
+    if spec.success_key:
+        env = SuccessInfo(env, spec.success_key, sticky=spec.sticky_success)
+    return env
+
+
+def env_factory(spec: TaskSpec, render_mode: str | None = None) -> partial[gym.Env[Any, Any]]:
+    """A picklable zero-argument constructor, for vectorised envs."""
+    return partial(make_env, spec, render_mode)

@@ -1,0 +1,69 @@
+"""Wrappers that give every task a flat float32 ``Box`` observation and ``info['is_success']``."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+
+def flatten_obs(obs: Any, keys: Sequence[str] | None) -> np.ndarray:
+    """Concatenate dict entries in ``keys`` order along the last axis (works for batches)."""
+    if keys is None:
+        return np.asarray(obs, np.float32)
+    if not isinstance(obs, dict):
+        raise TypeError(f"expected a dict observation with keys {list(keys)}, got {type(obs)}")
+    return np.concatenate([np.asarray(obs[k], np.float32) for k in keys], axis=-1)
+
+
+class FlattenDictObs(gym.ObservationWrapper[np.ndarray, Any, Any]):
+    """The paper's DictToVec: observation, desired_goal, achieved_goal (official notes §4.2)."""
+
+    def __init__(self, env: gym.Env[Any, Any], keys: Sequence[str]) -> None:
+        super().__init__(env)
+        self.keys = tuple(keys)
+        spaces = env.observation_space.spaces  # type: ignore[attr-defined]
+        low = np.concatenate([np.broadcast_to(spaces[k].low, spaces[k].shape) for k in self.keys])
+        high = np.concatenate([np.broadcast_to(spaces[k].high, spaces[k].shape) for k in self.keys])
+        self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32))
+
+    def observation(self, observation: Any) -> np.ndarray:
+        return flatten_obs(observation, self.keys)
+
+
+class Float32Obs(gym.ObservationWrapper[np.ndarray, Any, Any]):
+    def __init__(self, env: gym.Env[Any, Any]) -> None:
+        super().__init__(env)
+        box = env.observation_space
+        self.observation_space = gym.spaces.Box(
+            box.low.astype(np.float32), box.high.astype(np.float32)  # type: ignore[attr-defined]
+        )
+
+    def observation(self, observation: Any) -> np.ndarray:
+        return np.asarray(observation, np.float32)
+
+
+class SuccessInfo(gym.Wrapper[np.ndarray, Any, np.ndarray, Any]):
+    """Expose the task's success flag as ``info['is_success']``, which SB3 reads at episode end.
+
+    ``sticky`` keeps it True once reached (success at any step) instead of reading the
+    current step (success at the final step).
+    """
+
+    def __init__(self, env: gym.Env[Any, Any], key: str, sticky: bool = False) -> None:
+        super().__init__(env)
+        self.key, self.sticky = key, sticky
+        self._reached = False
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        self._reached = False
+        return self.env.reset(**kwargs)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        obs, rew, term, trunc, info = self.env.step(action)
+        now = bool(info.get(self.key, False))
+        self._reached = self._reached or now
+        info["is_success"] = self._reached if self.sticky else now
+        return obs, float(rew), term, trunc, info

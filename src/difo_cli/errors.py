@@ -1,0 +1,21 @@
+"""Errors a user can fix. ``cli.py`` renders them as one line and exits with code 2."""
+
+
+class DifoError(Exception):
+    """Base class: the message says what is wrong, where, and how to fix it."""
+
+
+class RecipeError(DifoError):
+    """A recipe file or a ``--set`` override is invalid."""
+
+
+class TaskError(DifoError):
+    """An unknown task or an environment that cannot be built."""
+
+
+class DataError(DifoError):
+    """A demonstration set is missing, malformed or does not fit the task."""
+
+
+class RunError(DifoError):
+    """A run directory is missing, incomplete or would be overwritten."""

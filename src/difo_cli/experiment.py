@@ -1,0 +1,122 @@
+"""Train one seed of a recipe into a run directory; evaluate a run from its checkpoint."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from difo_cli import data
+from difo_cli.data import DemoSet
+from difo_cli.envs.collect import CollectResult, collect
+from difo_cli.envs.registry import TaskSpec, get_task, make_env
+from difo_cli.errors import DataError, RunError
+from difo_cli.methods.adversarial import AdversarialTrainer, ProgressFn
+from difo_cli.methods.base import StateNormalizer
+from difo_cli.methods.registry import METHODS
+from difo_cli.recipes import Recipe
+from difo_cli.rl.agents import build_agent, make_vec_env
+from difo_cli.rl.evaluation import EvalResult, evaluate
+from difo_cli.runs import RunDir, resolve_device, seed_everything
+
+
+def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, DemoSet]:
+    """The recipe's task and demos, checked against each other; state-only unless the
+    method is one that may read expert actions."""
+    task = get_task(recipe.task)
+    demos = data.load_demos(recipe.demos.dataset, datasets_root, task.flatten,
+                            hint=f"{task.collect_command}")
+    if demos.obs_shape != (task.obs_dim,):
+        raise DataError(
+            f"demos '{recipe.demos.dataset}' have observations of shape {demos.obs_shape}, task "
+            f"'{task.name}' needs ({task.obs_dim},); point demos.dataset at data for this task "
+            f"or run `{task.collect_command}`"
+        )
+    demos = demos.take(recipe.demos.n_trajectories)
+    if not METHODS[recipe.method.name].uses_expert_actions:
+        demos = demos.without_actions()
+    return task, demos
+
+
+def train(
+    recipe: Recipe, seed: int, runs_root: Path, datasets_root: Path, command: str,
+    progress: ProgressFn | None = None,
+) -> tuple[RunDir, EvalResult]:
+    """Train ``recipe`` with ``seed``; the run directory records everything, failures too."""
+    device = resolve_device(recipe.device)
+    if recipe.torch_threads:
+        torch.set_num_threads(recipe.torch_threads)
+    task, demos = load_task_demos(recipe, datasets_root)
+    run = RunDir.create(runs_root, recipe, seed, command, device)
+    run.update_meta(demos={"dataset": recipe.demos.dataset, "n_trajectories": len(demos.trajectories),
+                           "n_transitions": demos.n_transitions, "metadata": demos.metadata})
+    trainer = None
+    try:
+        seed_everything(seed)
+        method = METHODS[recipe.method.name]
+        normalizer = StateNormalizer.from_pairs(demos.obs_pairs())
+        discriminator = method.build(recipe.method, demos.obs_shape, normalizer)
+        trainer = AdversarialTrainer(recipe, task, demos, discriminator, seed, device, run, progress)
+        result = trainer.learn()
+    except BaseException as err:
+        run.log(f"failed: {type(err).__name__}: {err}")
+        run.finish("failed")
+        raise
+    finally:
+        if trainer is not None:
+            trainer.close()
+    run.finish("finished")
+    return run, result
+
+
+def evaluate_run(
+    run: RunDir, episodes: int, checkpoint: str, deterministic: bool, seed: int
+) -> EvalResult:
+    """Rebuild the run's policy from ``checkpoints/<checkpoint>/policy.pt`` and evaluate it."""
+    recipe = run.recipe()
+    weights = run.checkpoint_dir(checkpoint) / "policy.pt"
+    if not weights.is_file():
+        raise RunError(f"{run.path}: no checkpoint '{checkpoint}' ({weights} missing); "
+                       "the run may have stopped before its first evaluation")
+    task = get_task(recipe.task)
+    device = resolve_device(recipe.device)
+    venv = make_vec_env(task, min(episodes, 10), seed)
+    try:
+        agent = build_agent(recipe.rl.model_copy(update={"buffer_size": 1}), venv, seed, device)
+        agent.policy.load_state_dict(torch.load(weights, map_location=device, weights_only=True))
+        return evaluate(agent, venv, episodes, deterministic)
+    finally:
+        venv.close()
+
+
+def collect_demos(
+    task_name: str, episodes: int | None, seed: int, force: bool, datasets_root: Path, command: str
+) -> tuple[CollectResult, Path]:
+    """Collect a task's demos into its default dataset location under ``datasets_root``."""
+    task = get_task(task_name)
+    path = datasets_root / task.dataset_id
+    if path.exists() and not force:
+        raise DataError(f"{path} already exists; pass --force to overwrite it")
+    n = episodes if episodes is not None else task.n_demos
+    if n <= 0:
+        raise DataError(f"--episodes {n}: give a positive number of demos")
+    result = collect(task, n, seed, command)
+    if path.suffix == ".npz":
+        data.save_npz(result.demos, path, force=force)
+    else:
+        env = make_env(task)
+        data.save_minari(result.demos, path, task.dataset_id, env.observation_space,
+                         env.action_space, force=force)
+        env.close()
+    return result, path
+
+
+def ensure_demos(recipe: Recipe, datasets_root: Path, command: str) -> None:
+    """Collect the recipe's demos when they are missing and are the task's default set."""
+    task = get_task(recipe.task)
+    if data.resolve(recipe.demos.dataset, datasets_root).exists():
+        return
+    if recipe.demos.dataset != task.dataset_id:
+        raise DataError(f"demos '{recipe.demos.dataset}' not found and --collect only makes the "
+                        f"task's default set '{task.dataset_id}'; fix demos.dataset")
+    collect_demos(task.name, None, 0, False, datasets_root, command)

@@ -1,0 +1,1 @@
+"""Imitation methods. An adversarial method is its discriminator; the loop is shared."""

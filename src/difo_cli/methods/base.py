@@ -1,0 +1,82 @@
+"""What every adversarial method provides, and the pieces they share."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Annotated, NamedTuple
+
+import numpy as np
+import torch
+from pydantic import BaseModel, ConfigDict, Field
+from torch import nn
+
+from difo_cli.data import ObsPairs
+
+
+class TransitionBatch(NamedTuple):
+    """A batch of state-only transitions: ``obs`` (B, *S), ``next_obs`` (B, *S)."""
+
+    obs: torch.Tensor
+    next_obs: torch.Tensor
+
+
+class AdversarialConfig(BaseModel):
+    """Settings every adversarial method shares (official notes §2.1–2.2)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    disc_lr: Annotated[float, Field(gt=0)] = 1e-4
+    batch_size: Annotated[int, Field(gt=0)] = Field(
+        default=64, description="Expert rows per discriminator step (as many agent rows)."
+    )
+    n_disc_updates_per_round: Annotated[int, Field(ge=0)] = 8
+
+
+class Discriminator(nn.Module, ABC):
+    """Scores transitions; a high logit means 'looks like the expert'."""
+
+    @abstractmethod
+    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        """(B, *S), (B, *S) → (B,) logits."""
+
+    @abstractmethod
+    def loss(
+        self, expert: TransitionBatch, agent: TransitionBatch
+    ) -> tuple[torch.Tensor, dict[str, float]]:
+        """The training loss on equal-sized expert and agent batches, and scalar stats."""
+
+    @abstractmethod
+    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        """(B,) policy reward; called under ``torch.no_grad`` in eval mode."""
+
+
+class StateNormalizer(nn.Module):
+    """Maps each state feature's expert range to [−1, 1]; fixed once built.
+
+    Computed once from the expert demos (s and s' together) and frozen, unlike the authors'
+    MinMaxNorm, which widens with every agent batch (official notes §1.3): a frozen map keeps
+    the discriminator's input — and so the reward — from drifting with the agent's history and
+    outliers, and it puts expert states in the [−1, 1] range the noise schedule assumes.
+    Features constant in the demos get a half-range of ``min_half_range``.
+    """
+
+    center: torch.Tensor
+    half_range: torch.Tensor
+
+    def __init__(self, obs_shape: tuple[int, ...], min_half_range: float = 1e-3) -> None:
+        super().__init__()
+        self.min_half_range = min_half_range
+        self.register_buffer("center", torch.zeros(obs_shape))
+        self.register_buffer("half_range", torch.ones(obs_shape))
+
+    @classmethod
+    def from_pairs(cls, pairs: ObsPairs) -> StateNormalizer:
+        both = np.concatenate([pairs.obs, pairs.next_obs])
+        lo, hi = both.min(axis=0), both.max(axis=0)
+        norm = cls(tuple(both.shape[1:]))
+        norm.center.copy_(torch.as_tensor((hi + lo) / 2))
+        norm.half_range.copy_(torch.as_tensor(np.maximum((hi - lo) / 2, norm.min_half_range)))
+        return norm
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.center) / self.half_range

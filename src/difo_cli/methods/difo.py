@@ -1,0 +1,132 @@
+"""DIFO: Diffusion Imitation from Observation (Huang et al., NeurIPS 2024).
+
+A conditional diffusion model ε_φ(s'_t, t | s, c) denoises the next state s' given the state s
+and a label c ∈ {c_A = 0 (agent), c_E = 1 (expert)}. Its single-step denoising losses
+
+    L^c(s, s') = mean_d (ε − ε_φ(sqrt(ᾱ_t)·s' + sqrt(1 − ᾱ_t)·ε, t | s, c))²
+
+give the discriminator D = σ(λ_σ · (L^A − L^E)) (Eq. 4), so the logit is λ_σ·(L^A − L^E).
+The discriminator minimises (Eq. 8)
+
+    L_D = λ_MSE · E_expert[L^E] + λ_BCE · BCE(D; expert = 1, agent = 0),
+
+with t ~ U{0, …, T−1} in training, and the policy's reward is the GAIL reward (Eq. 9)
+
+    r(s, s') = −log(1 − D) = softplus(λ_σ·(L^A − L^E)),  t ~ U{250, …, 749},
+
+averaged over ``n_reward_samples`` draws of (t, ε).
+
+Choices, with reasons:
+- ``paired_noise`` (default on): within a transition, L^A and L^E use the same t and ε, so
+  their difference measures the label and not the sampling noise. The authors draw them
+  independently (official notes §1.5 quirk); ``paired_noise: false`` reproduces that.
+- L_MSE is the mean of L^E over expert rows, as Eq. 7 writes it. The authors' code averages
+  over expert and (zeroed) agent rows, i.e. half of that (official notes §1.6).
+- One logit scale λ_σ serves training and reward (the authors' reward path hard-codes 10).
+- Inputs are normalised by a frozen expert-range map (see ``StateNormalizer``).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import torch
+import torch.nn.functional as F
+from pydantic import Field
+
+from difo_cli.diffusion.mlp_unet import ConditionalMLPUNet
+from difo_cli.diffusion.schedule import NoiseSchedule
+from difo_cli.methods.base import AdversarialConfig, Discriminator, StateNormalizer, TransitionBatch
+
+AGENT, EXPERT = 0, 1
+
+
+class DifoConfig(AdversarialConfig):
+    name: Literal["difo"] = "difo"
+    bce_weight: Annotated[float, Field(ge=0)] = 0.1
+    mse_weight: Annotated[float, Field(ge=0)] = 1.0
+    logit_scale: Annotated[float, Field(gt=0)] = 10.0
+    emb_dim: Annotated[int, Field(gt=1)] = 128
+    units: list[Annotated[int, Field(gt=1)]] = Field(default=[256, 256, 256], min_length=2)
+    n_timesteps: Annotated[int, Field(gt=1)] = 1000
+    reward_t_range: tuple[int, int] = (250, 750)
+    n_reward_samples: Annotated[int, Field(ge=1)] = 1
+    paired_noise: bool = True
+
+
+class DifoDiscriminator(Discriminator):
+    def __init__(self, config: DifoConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
+        super().__init__()
+        lo, hi = config.reward_t_range
+        if not 0 <= lo < hi <= config.n_timesteps:
+            raise ValueError(
+                f"method.reward_t_range {config.reward_t_range} must lie in [0, {config.n_timesteps}]"
+            )
+        self.config = config
+        self.normalizer = normalizer
+        self.schedule = NoiseSchedule(config.n_timesteps)
+        self.denoiser = ConditionalMLPUNet(
+            x_dim=obs_dim, cond_dim=obs_dim, emb_dim=config.emb_dim, units=tuple(config.units)
+        )
+
+    def denoising_losses(
+        self, obs: torch.Tensor, next_obs: torch.Tensor, t_low: int, t_high: int
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Per-transition (L^A, L^E), each (B,), from one denoiser call on 2B rows."""
+        s, x0 = self.normalizer(obs), self.normalizer(next_obs)
+        b = len(s)
+        if self.config.paired_noise:
+            t = self.schedule.sample_timesteps(b, t_low, t_high, s.device).repeat(2)
+            noise = torch.randn_like(x0).repeat(2, 1)
+        else:
+            t = self.schedule.sample_timesteps(2 * b, t_low, t_high, s.device)
+            noise = torch.randn(2 * b, *x0.shape[1:], device=s.device)
+        x_t = self.schedule.add_noise(x0.repeat(2, 1), noise, t)
+        labels = torch.cat([torch.full((b,), AGENT), torch.full((b,), EXPERT)]).to(s.device)
+        eps_hat = self.denoiser(x_t, t, labels, s.repeat(2, 1))
+        losses = (eps_hat - noise).pow(2).mean(dim=-1)
+        return losses[:b], losses[b:]
+
+    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        """λ_σ·(L^A − L^E) with reward-time timesteps, averaged over ``n_reward_samples``."""
+        n = self.config.n_reward_samples
+        loss_agent, loss_expert = self.denoising_losses(
+            obs.repeat(n, 1), next_obs.repeat(n, 1), *self.config.reward_t_range
+        )
+        logits = self.config.logit_scale * (loss_agent - loss_expert)
+        return logits.view(n, len(obs)).mean(dim=0)
+
+    def loss(
+        self, expert: TransitionBatch, agent: TransitionBatch
+    ) -> tuple[torch.Tensor, dict[str, float]]:
+        n_e = len(expert.obs)
+        obs = torch.cat([expert.obs, agent.obs])
+        next_obs = torch.cat([expert.next_obs, agent.next_obs])
+        loss_agent, loss_expert = self.denoising_losses(obs, next_obs, 0, self.config.n_timesteps)
+        logits = self.config.logit_scale * (loss_agent - loss_expert)
+        labels = torch.cat([torch.ones(n_e), torch.zeros(len(agent.obs))]).to(logits.device)
+        bce = F.binary_cross_entropy_with_logits(logits, labels)
+        mse = loss_expert[:n_e].mean()
+        total = self.config.mse_weight * mse + self.config.bce_weight * bce
+        with torch.no_grad():
+            correct = (logits > 0) == labels.bool()
+            stats = {
+                "disc/loss": total.item(), "disc/bce": bce.item(), "disc/mse": mse.item(),
+                "disc/accuracy": correct.float().mean().item(),
+                "disc/expert_accuracy": correct[:n_e].float().mean().item(),
+                "disc/agent_accuracy": correct[n_e:].float().mean().item(),
+                "disc/loss_expert_label_on_expert": loss_expert[:n_e].mean().item(),
+                "disc/loss_agent_label_on_expert": loss_agent[:n_e].mean().item(),
+                "disc/loss_expert_label_on_agent": loss_expert[n_e:].mean().item(),
+                "disc/loss_agent_label_on_agent": loss_agent[n_e:].mean().item(),
+            }
+        return total, stats
+
+    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        return F.softplus(self.logits_expert_is_high(obs, next_obs))
+
+
+def build(config: DifoConfig, obs_shape: tuple[int, ...], normalizer: StateNormalizer) -> DifoDiscriminator:
+    if len(obs_shape) != 1:
+        raise ValueError(f"DIFO's MLP denoiser needs vector states, got shape {obs_shape}")
+    return DifoDiscriminator(config, obs_shape[0], normalizer)

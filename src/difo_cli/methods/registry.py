@@ -1,0 +1,32 @@
+"""Method name → its Config model and builder; recipes validate ``method`` against this."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Annotated, Any
+
+from pydantic import Field
+
+from difo_cli.methods import difo
+from difo_cli.methods.base import Discriminator, StateNormalizer
+
+MethodConfig = Annotated[difo.DifoConfig, Field(discriminator="name")]
+
+
+@dataclass(frozen=True)
+class MethodInfo:
+    name: str
+    config_cls: type[Any]
+    description: str
+    build: Callable[[Any, tuple[int, ...], StateNormalizer], Discriminator]
+    uses_expert_actions: bool = False
+
+
+METHODS: dict[str, MethodInfo] = {
+    "difo": MethodInfo(
+        "difo", difo.DifoConfig,
+        "conditional diffusion discriminator, reward softplus(λσ(L_A − L_E)) (NeurIPS 2024)",
+        difo.build,
+    ),
+}

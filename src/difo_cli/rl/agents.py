@@ -1,0 +1,64 @@
+"""SB3 agents built from a recipe's ``rl`` block."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+from stable_baselines3 import SAC
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor
+
+from difo_cli.envs.registry import TaskSpec, env_factory
+
+
+class SACConfig(BaseModel):
+    """SAC with the paper's round schedule: ``n_envs × train_freq`` transitions per round,
+    then ``gradient_steps`` updates (official notes §2.1: 8 × 8 = 64 transitions, 8 steps)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    algo: Literal["sac"] = "sac"
+    lr: Annotated[float, Field(gt=0)] = 3e-4
+    batch_size: Annotated[int, Field(gt=0)] = 256
+    gamma: Annotated[float, Field(gt=0, le=1)] = 0.99
+    tau: Annotated[float, Field(gt=0, le=1)] = 0.005
+    buffer_size: Annotated[int, Field(gt=0)] = 1_000_000
+    learning_starts: Annotated[int, Field(ge=0)] = 100
+    ent_coef: str | float = "auto"
+    net_arch: list[Annotated[int, Field(gt=0)]] = [256, 256, 256]
+    n_envs: Annotated[int, Field(gt=0)] = 8
+    train_freq: Annotated[int, Field(gt=0)] = Field(
+        default=8, description="Env steps per env between updates (a round)."
+    )
+    gradient_steps: Annotated[int, Field(gt=0)] = 8
+
+
+RLConfig = Annotated[SACConfig, Field(discriminator="algo")]
+
+
+def build_agent(
+    config: SACConfig, venv: VecEnv, seed: int, device: str,
+    replay_buffer_class: type[ReplayBuffer] = ReplayBuffer,
+) -> SAC:
+    """An SB3 SAC that logs nowhere (difo writes its own metrics)."""
+    kwargs: dict[str, Any] = {"net_arch": list(config.net_arch)}
+    agent = SAC(
+        "MlpPolicy", venv, learning_rate=config.lr, buffer_size=config.buffer_size,
+        learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
+        gamma=config.gamma, train_freq=(config.train_freq, "step"),
+        gradient_steps=config.gradient_steps, ent_coef=config.ent_coef,
+        replay_buffer_class=replay_buffer_class, policy_kwargs=kwargs, seed=seed,
+        device=device, verbose=0,
+    )
+    agent.set_logger(Logger(folder=None, output_formats=[]))
+    return agent
+
+
+def make_vec_env(spec: TaskSpec, n_envs: int, seed: int) -> VecMonitor:
+    """``n_envs`` copies of the task in one process (the envs are cheap next to the nets),
+    seeded ``seed, seed + 1, …``; VecMonitor records true returns for logging."""
+    venv = VecMonitor(DummyVecEnv([env_factory(spec)] * n_envs))
+    venv.seed(seed)
+    return venv

@@ -1,0 +1,154 @@
+"""Run directories: the contract between training, evaluation and plotting.
+
+``runs/<recipe>/<task>__<method>__s<seed>__<YYYYmmdd-HHMMSS>/`` holds ``recipe.yaml``
+(resolved, single seed), ``meta.json``, ``metrics.jsonl``, ``eval.csv``, ``log.txt`` and
+``checkpoints/{last,best}/``. Every file is written atomically or appended line by line.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import random
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from difo_cli import __version__, recipes
+from difo_cli.errors import RunError
+from difo_cli.recipes import Recipe
+from difo_cli.versions import git_revision, package_versions
+
+EVAL_COLUMNS = ("env_steps", "return_mean", "return_std", "success_rate", "length_mean", "wall_s")
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.name}-")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def atomic_torch_save(obj: Any, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.name}-")
+    os.close(fd)
+    try:
+        torch.save(obj, tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def resolve_device(device: str) -> str:
+    if device == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    if device == "cuda" and not torch.cuda.is_available():
+        raise RunError("recipe key 'device' is 'cuda' but no CUDA device is visible; use 'auto'")
+    return device
+
+
+def seed_everything(seed: int) -> None:
+    """The one seeding call of a run: Python, NumPy and torch global RNGs."""
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+class RunDir:
+    """One training run of one seed."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    @classmethod
+    def create(cls, root: Path, recipe: Recipe, seed: int, command: str, device: str) -> RunDir:
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        path = root / recipe.name / f"{recipe.task}__{recipe.method.name}__s{seed}__{stamp}"
+        if path.exists():
+            raise RunError(f"{path} already exists; wait a second or remove it")
+        path.mkdir(parents=True)
+        run = cls(path)
+        single = recipe.model_copy(update={"seeds": [seed]})
+        atomic_write_text(path / "recipe.yaml", recipes.dump(single))
+        run.write_meta({
+            "difo_version": __version__, "git_revision": git_revision(), "command": command,
+            "seed": seed, "device": device, "versions": package_versions(),
+            "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "finished": None, "status": "running",
+        })
+        return run
+
+    @classmethod
+    def open(cls, path: Path) -> RunDir:
+        if not (path / "recipe.yaml").is_file() or not (path / "meta.json").is_file():
+            raise RunError(f"{path} is not a run directory (no recipe.yaml/meta.json); "
+                           "pass a directory made by `difo train`, e.g. runs/<recipe>/<run>")
+        return cls(path)
+
+    @staticmethod
+    def find(path: Path) -> list[RunDir]:
+        """``path`` itself if it is a run, else every run below it (e.g. all seeds)."""
+        if (path / "recipe.yaml").is_file():
+            return [RunDir.open(path)]
+        found = sorted(p.parent for p in path.glob("**/recipe.yaml") if (p.parent / "meta.json").is_file())
+        if not found:
+            raise RunError(f"{path}: no run directories found; pass a run made by `difo train` "
+                           "or a folder that contains runs")
+        return [RunDir(p) for p in found]
+
+    def recipe(self) -> Recipe:
+        return recipes.load(self.path / "recipe.yaml")
+
+    def meta(self) -> dict[str, Any]:
+        return json.loads((self.path / "meta.json").read_text())
+
+    def write_meta(self, meta: dict[str, Any]) -> None:
+        atomic_write_text(self.path / "meta.json", json.dumps(meta, indent=2) + "\n")
+
+    def update_meta(self, **changes: Any) -> None:
+        self.write_meta({**self.meta(), **changes})
+
+    def finish(self, status: str) -> None:
+        self.update_meta(status=status, finished=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+
+    def append_metrics(self, row: dict[str, Any]) -> None:
+        with open(self.path / "metrics.jsonl", "a") as f:
+            f.write(json.dumps(row) + "\n")
+
+    def append_eval(self, row: dict[str, Any]) -> None:
+        path = self.path / "eval.csv"
+        new = not path.exists()
+        with open(path, "a", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=EVAL_COLUMNS)
+            if new:
+                writer.writeheader()
+            writer.writerow({k: row[k] for k in EVAL_COLUMNS})
+
+    def log(self, message: str) -> None:
+        with open(self.path / "log.txt", "a") as f:
+            f.write(f"{time.strftime('%H:%M:%S')} {message}\n")
+
+    def checkpoint_dir(self, name: str) -> Path:
+        return self.path / "checkpoints" / name
+
+    def metrics(self) -> list[dict[str, Any]]:
+        path = self.path / "metrics.jsonl"
+        return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+
+    def evals(self) -> list[dict[str, float]]:
+        path = self.path / "eval.csv"
+        if not path.exists():
+            return []
+        with open(path) as f:
+            return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
