@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import shlex
-import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -38,8 +37,23 @@ def _user_errors() -> Iterator[None]:
         raise typer.Exit(2) from None
 
 
-def _command() -> str:
-    return shlex.join(["difo", *sys.argv[1:]])
+def _command(ctx: typer.Context) -> str:
+    """The command as the user gave it (rebuilt from the parsed parameters, so it is the same
+    under a test runner), recorded in datasets and runs."""
+    words = ["difo", ctx.info_name or ""]
+    for param in ctx.command.params:
+        value = ctx.params.get(param.name or "")
+        source = ctx.get_parameter_source(param.name or "")
+        if source is None or source.name != "COMMANDLINE":
+            continue
+        if param.param_type_name == "argument":
+            words.append(str(value))
+        elif isinstance(value, bool):
+            words.append(param.opts[0] if value else (param.secondary_opts or [param.opts[0]])[0])
+        else:
+            for v in value if isinstance(value, list | tuple) else [value]:
+                words += [param.opts[0], str(v)]
+    return shlex.join(words)
 
 
 @app.command()
@@ -67,6 +81,7 @@ def methods() -> None:
 
 @app.command()
 def collect(
+    ctx: typer.Context,
     task: Annotated[str, typer.Argument(help="Task name (see `difo tasks`).")],
     episodes: Annotated[int | None, typer.Option(help="Demos to keep (default: the paper's).")] = None,
     seed: Annotated[int, typer.Option(help="Seed of the expert and its envs.")] = 0,
@@ -77,7 +92,7 @@ def collect(
     with _user_errors():
         from difo_cli.experiment import collect_demos
 
-        result, path = collect_demos(task, episodes, seed, force, datasets, _command())
+        result, path = collect_demos(task, episodes, seed, force, datasets, _command(ctx))
         meta = result.demos.metadata
         rate = meta.get("measured_success")
         console.print(f"kept {len(result.demos.trajectories)} demos "
@@ -106,6 +121,7 @@ def _progress_printer(progress: Progress, task_id: object):  # type: ignore[no-u
 
 @app.command()
 def train(
+    ctx: typer.Context,
     recipe_path: Annotated[Path, typer.Argument(metavar="RECIPE", help="Recipe YAML file.")],
     seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1, one after another.")] = None,
     seed: Annotated[int | None, typer.Option(help="Run this one seed.")] = None,
@@ -118,14 +134,15 @@ def train(
     """Train a recipe for one or more seeds; each seed gets its own run directory."""
     with _user_errors():
         from difo_cli import recipes
-        from difo_cli.experiment import ensure_demos, train as train_one
+        from difo_cli.experiment import ensure_demos
+        from difo_cli.experiment import train as train_one
 
         if seeds is not None and seed is not None:
             raise DifoError("give either --seeds N or --seed S, not both")
         recipe = recipes.load(recipe_path, set_ or [])
         seed_list = list(range(seeds)) if seeds is not None else [seed] if seed is not None else recipe.seeds
         if collect_missing:
-            ensure_demos(recipe, datasets, _command())
+            ensure_demos(recipe, datasets, _command(ctx))
         results = []
         for s in seed_list:
             columns = [TextColumn(f"seed {s}"), BarColumn(), TextColumn("{task.completed:>9,.0f}/"
@@ -133,7 +150,7 @@ def train(
                        TextColumn("{task.fields[info]}")]
             with Progress(*columns, console=console, transient=False) as bar:
                 tid = bar.add_task("train", total=recipe.budget.env_steps, info="")
-                run, result = train_one(recipe, s, runs, datasets, _command(),
+                run, result = train_one(recipe, s, runs, datasets, _command(ctx),
                                         _progress_printer(bar, tid))
             console.print(f"seed {s}: {run.path}")
             results.append((s, run, result))

@@ -132,12 +132,14 @@ def save_minari(
     force: bool = False,
 ) -> None:
     """Write ``demos`` as a Minari arrow dataset at ``path`` (atomically)."""
+    from minari import __version__ as minari_version
     from minari.data_collector.episode_buffer import EpisodeBuffer
     from minari.dataset.minari_storage import MinariStorage
 
     def write(tmp: Path) -> None:
+        tmp.mkdir()
         storage = MinariStorage.new(
-            tmp.resolve(),  # Minari 0.5.4 mis-joins relative paths when sizing the data
+            (tmp / "data").resolve(),  # absolute: Minari 0.5.4 mis-joins relative paths
             observation_space=observation_space, action_space=action_space,
             data_format="arrow",
         )
@@ -156,7 +158,8 @@ def save_minari(
                     episode_success=[t.success for t in demos.trajectories],
                     has_actions=demos.has_actions)
         storage.update_metadata({
-            "dataset_id": dataset_id, "algorithm_name": str(meta.get("expert", "unknown")),
+            "dataset_id": dataset_id, "minari_version": minari_version,
+            "algorithm_name": str(meta.get("expert", "unknown")),
             "description": f"difo expert demonstrations for task {meta.get('task')}",
             "difo": json.dumps(meta),
         })
@@ -222,7 +225,8 @@ def _flat(flatten: Flatten, obs: Any, where: Path) -> np.ndarray:
     try:
         out = np.asarray(flatten(obs), dtype=np.float32)
     except (KeyError, ValueError, TypeError) as err:
-        raise DataError(f"{where}: observations do not match the task's layout ({err})") from None
+        raise DataError(f"{where}: observations do not fit the task ({err}); point "
+                        "demos.dataset at demos recorded for this task") from None
     return out
 
 
@@ -230,7 +234,7 @@ def _load_npz(path: Path, flatten: Flatten) -> DemoSet:
     try:
         z = np.load(path, allow_pickle=False)
     except ValueError as err:
-        raise DataError(f"{path}: not a plain .npz ({err}); save arrays without pickled objects")
+        raise DataError(f"{path}: not a plain .npz ({err}); save arrays without pickled objects") from None
     with z:
         keys = set(z.files)
         meta = json.loads(str(z["metadata"])) if "metadata" in keys else {}
@@ -258,7 +262,7 @@ def _load_minari(path: Path, flatten: Flatten) -> DemoSet:
     from minari import MinariDataset
 
     try:
-        ds = MinariDataset(path)
+        ds = MinariDataset(path / "data")
     except Exception as err:  # Minari raises several types for a damaged directory
         raise DataError(f"{path}: cannot read the Minari dataset ({err})") from None
     raw_meta = ds.storage.metadata.get("difo")

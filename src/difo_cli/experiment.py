@@ -26,12 +26,6 @@ def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, Demo
     task = get_task(recipe.task)
     demos = data.load_demos(recipe.demos.dataset, datasets_root, task.flatten,
                             hint=f"{task.collect_command}")
-    if demos.obs_shape != (task.obs_dim,):
-        raise DataError(
-            f"demos '{recipe.demos.dataset}' have observations of shape {demos.obs_shape}, task "
-            f"'{task.name}' needs ({task.obs_dim},); point demos.dataset at data for this task "
-            f"or run `{task.collect_command}`"
-        )
     demos = demos.take(recipe.demos.n_trajectories)
     if not METHODS[recipe.method.name].uses_expert_actions:
         demos = demos.without_actions()

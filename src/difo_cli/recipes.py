@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import difflib
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
@@ -56,7 +56,7 @@ class Recipe(_Frozen):
     seeds: list[int] = [0]
     device: Literal["auto", "cpu", "cuda"] = "auto"
     torch_threads: Annotated[int, Field(gt=0)] | None = Field(
-        default=1, description="torch intra-op threads; 1 is fastest for small nets on CPU."
+        default=None, description="torch intra-op threads (default: torch's choice, all cores)."
     )
 
     @field_validator("seeds")
@@ -94,32 +94,58 @@ def apply_overrides(raw: dict[str, Any], overrides: list[str]) -> dict[str, Any]
     return out
 
 
+def _models_in(annotation: Any) -> list[type[BaseModel]]:
+    """The pydantic models a field annotation may hold (through Annotated and unions)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return [m for arg in get_args(annotation) for m in _models_in(arg)]
+
+
+def _tag(model: type[BaseModel]) -> str | None:
+    for key in ("name", "algo"):
+        field = model.model_fields.get(key)
+        if field is not None and isinstance(field.default, str):
+            return field.default
+    return None
+
+
+def _walk(loc: tuple[Any, ...]) -> tuple[str, type[BaseModel] | None]:
+    """Dotted key for an error location (union tags dropped) and the model of its last key."""
+    model: type[BaseModel] | None = Recipe
+    shown: list[str] = []
+    candidates: list[type[BaseModel]] = []
+    for i, part in enumerate(loc):
+        part = str(part)
+        tagged = [m for m in candidates if _tag(m) == part]
+        if tagged:
+            model, candidates = tagged[0], []
+            continue
+        shown.append(part)
+        field = model.model_fields.get(part) if model is not None else None
+        if i == len(loc) - 1:
+            break
+        found = _models_in(field.annotation) if field is not None else []
+        model, candidates = (found[0] if len(found) == 1 else None), found
+    return ".".join(shown), model
+
+
 def _describe(err: ValidationError, source: str) -> str:
     """One line for the first validation error, with a 'did you mean' for unknown keys."""
     e = err.errors()[0]
-    loc = ".".join(str(p) for p in e["loc"] if not str(p).startswith("function-"))
+    key, model = _walk(tuple(e["loc"]))
     if e["type"] == "extra_forbidden":
-        hint = _did_you_mean(err.title, e["loc"])
-        return f"{source}: unknown key '{loc}'{hint}; remove it or fix its spelling"
+        last = key.rsplit(".", 1)[-1]
+        close = difflib.get_close_matches(last, list(model.model_fields), n=1) if model else []
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        return f"{source}: unknown key '{key}'{hint}; remove it or fix its spelling"
     if e["type"] == "missing":
-        return f"{source}: missing key '{loc}'; add it (see recipes/ for complete examples)"
-    if e["type"] == "union_tag_invalid":
-        return f"{source}: key '{loc}': {e['msg']}; run `difo methods` for the choices"
-    return f"{source}: key '{loc}': {e['msg']} (got {e.get('input')!r})"
-
-
-def _did_you_mean(_title: str, loc: tuple[Any, ...]) -> str:
-    model: type[BaseModel] | None = Recipe
-    for part in loc[:-1]:
-        if model is None:
-            break
-        field = model.model_fields.get(str(part))
-        ann = getattr(field, "annotation", None) if field else None
-        model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
-    if model is None:
-        return ""
-    close = difflib.get_close_matches(str(loc[-1]), list(model.model_fields), n=1)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+        return f"{source}: missing key '{key}'; add it (see recipes/ for complete examples)"
+    if e["type"] in ("union_tag_invalid", "union_tag_not_found"):
+        ctx = e.get("ctx", {})
+        tag_key = str(ctx.get("discriminator", "name")).strip("'")
+        return (f"{source}: key '{key}.{tag_key}': {ctx.get('tag', 'missing')!r} is not one of "
+                f"{ctx.get('expected_tags', '?')}; run `difo methods` for the choices")
+    return f"{source}: key '{key}': {e['msg']} (got {e.get('input')!r})"
 
 
 def validate(raw: Any, source: str) -> Recipe:

@@ -15,7 +15,7 @@ from typing import Any, Literal
 import gymnasium as gym
 import numpy as np
 
-from difo_cli.envs.wrappers import Float32Obs, FlattenDictObs, SuccessInfo, flatten_obs
+from difo_cli.envs.wrappers import FlattenDictObs, Float32Obs, SuccessInfo, flatten_obs
 from difo_cli.errors import TaskError
 
 _GOAL_KEYS = ("observation", "desired_goal", "achieved_goal")

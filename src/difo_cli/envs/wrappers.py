@@ -10,11 +10,10 @@ import numpy as np
 
 
 def flatten_obs(obs: Any, keys: Sequence[str] | None) -> np.ndarray:
-    """Concatenate dict entries in ``keys`` order along the last axis (works for batches)."""
-    if keys is None:
+    """Concatenate dict entries in ``keys`` order along the last axis (works for batches);
+    arrays are taken as already flat."""
+    if keys is None or not isinstance(obs, dict):
         return np.asarray(obs, np.float32)
-    if not isinstance(obs, dict):
-        raise TypeError(f"expected a dict observation with keys {list(keys)}, got {type(obs)}")
     return np.concatenate([np.asarray(obs[k], np.float32) for k in keys], axis=-1)
 
 

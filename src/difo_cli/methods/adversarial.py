@@ -84,7 +84,9 @@ class AdversarialTrainer:
         self.buffer: RelabelingReplayBuffer = self.agent.replay_buffer  # type: ignore[assignment]
         self.buffer.reward_fn = self.reward
         self.discriminator = discriminator.to(device)
-        self.disc_optimizer = torch.optim.Adam(self.discriminator.parameters(), lr=self.config.disc_lr)
+        self.disc_optimizer = torch.optim.Adam(
+            self.discriminator.parameters(), lr=self.config.disc_lr, fused=True
+        )
         self.expert = ExpertSampler(demos, self.config.batch_size, seed, device)
         self.best_metric = -math.inf
         self.last_eval: EvalResult | None = None

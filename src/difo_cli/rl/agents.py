@@ -43,7 +43,8 @@ def build_agent(
     replay_buffer_class: type[ReplayBuffer] = ReplayBuffer,
 ) -> SAC:
     """An SB3 SAC that logs nowhere (difo writes its own metrics)."""
-    kwargs: dict[str, Any] = {"net_arch": list(config.net_arch)}
+    # Fused Adam: one kernel per step instead of one per parameter tensor (CPU and CUDA).
+    kwargs: dict[str, Any] = {"net_arch": list(config.net_arch), "optimizer_kwargs": {"fused": True}}
     agent = SAC(
         "MlpPolicy", venv, learning_rate=config.lr, buffer_size=config.buffer_size,
         learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,

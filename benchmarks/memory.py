@@ -1,0 +1,49 @@
+"""B3: peak resident memory of a DIFO run with its full replay buffer.
+
+SB3 allocates the replay buffer lazily (untouched pages cost nothing), so a short run would
+under-report. This writes every page of the buffer before training, as a full 1M-transition
+buffer would, then trains a few rounds and reports the process's peak RSS.
+
+    python benchmarks/memory.py recipes/pointmaze.yaml
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+from pathlib import Path
+
+from difo_cli import recipes
+from difo_cli.experiment import load_task_demos
+from difo_cli.methods.adversarial import AdversarialTrainer
+from difo_cli.methods.base import StateNormalizer
+from difo_cli.methods.registry import METHODS
+from difo_cli.runs import resolve_device, seed_everything
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("recipe", type=Path)
+    parser.add_argument("--steps", type=int, default=3_200)
+    args = parser.parse_args()
+    recipe = recipes.load(args.recipe, [f"budget.env_steps={args.steps}", "eval.episodes=1",
+                                        f"eval.every={10 * args.steps}"])
+    task, demos = load_task_demos(recipe, Path("datasets"))
+    seed_everything(0)
+    disc = METHODS[recipe.method.name].build(recipe.method, demos.obs_shape,
+                                             StateNormalizer.from_pairs(demos.obs_pairs()))
+    trainer = AdversarialTrainer(recipe, task, demos, disc, 0, resolve_device(recipe.device))
+    buf = trainer.buffer
+    arrays = [buf.observations, buf.next_observations, buf.actions, buf.rewards, buf.dones,
+              buf.timeouts]
+    for a in arrays:
+        a.fill(0)  # commit every page, as a full buffer would
+    buffer_mb = sum(a.nbytes for a in arrays) / 2**20
+    trainer.learn()
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"recipe {args.recipe}: replay buffer {recipe.rl.buffer_size:,} transitions "
+          f"= {buffer_mb:.0f} MiB; peak RSS {peak_mb:.0f} MiB ({peak_mb / 1024:.2f} GiB)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,135 @@
+"""End to end through the CLI: collect → train → eval, errors, determinism, state-only data."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from difo_cli.cli import app
+from difo_cli.runs import RunDir
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "recipes" / "smoke"
+runner = CliRunner()
+
+
+def invoke(*args: str) -> tuple[int, str]:
+    result = runner.invoke(app, list(args))
+    return result.exit_code, result.output
+
+
+def test_collect_train_eval_end_to_end(tmp_path: Path) -> None:
+    data, runs = str(tmp_path / "data"), str(tmp_path / "runs")
+    code, out = invoke("collect", "pointmaze", "--episodes", "2", "--datasets", data)
+    assert code == 0, out
+    assert "kept 2 demos" in out and "expert success" in out
+    meta = json.loads((tmp_path / "data/difo/pointmaze/expert-v0/data/metadata.json").read_text())
+    difo_meta = json.loads(meta["difo"])
+    assert difo_meta["command"].startswith("difo collect pointmaze")
+    assert difo_meta["measured_success"] >= 0.9 and difo_meta["n_attempted"] >= 50
+
+    code, out = invoke("train", str(SMOKE / "pointmaze-difo.yaml"), "--datasets", data, "--runs", runs)
+    assert code == 0, out
+    (run_path,) = (tmp_path / "runs" / "smoke-pointmaze-difo").iterdir()
+    assert run_path.name.startswith("pointmaze__difo__s0__")
+    meta = json.loads((run_path / "meta.json").read_text())
+    assert meta["status"] == "finished" and meta["seed"] == 0 and "torch" in meta["versions"]
+    assert meta["demos"]["n_trajectories"] == 2
+    assert "seeds:\n- 0" in (run_path / "recipe.yaml").read_text()
+    evals = RunDir(run_path).evals()
+    assert [e["env_steps"] for e in evals] == [640, 1280]
+    rows = RunDir(run_path).metrics()
+    assert rows and all("disc/loss" in r and "train/success_rate" in r for r in rows[1:])
+    for name in ("best", "last"):
+        assert (run_path / "checkpoints" / name / "policy.pt").is_file()
+        assert (run_path / "checkpoints" / name / "discriminator.pt").is_file()
+
+    code, out = invoke("eval", str(run_path), "--episodes", "2", "--checkpoint", "last")
+    assert code == 0, out
+    assert "success" in out and "evaluation of 'last'" in out
+
+
+def test_seeds_run_one_after_another_with_summary(datasets_root: Path, tmp_path: Path) -> None:
+    code, out = invoke("train", str(SMOKE / "sine-difo.yaml"), "--seeds", "2",
+                       "--datasets", str(datasets_root), "--runs", str(tmp_path))
+    assert code == 0, out
+    assert "mean ± std" in out
+    runs = sorted((tmp_path / "smoke-sine-difo").iterdir())
+    assert [RunDir(r).meta()["seed"] for r in runs] == [0, 1]
+    code, out = invoke("eval", str(tmp_path / "smoke-sine-difo"), "--episodes", "4")
+    assert code == 0 and "2 seeds" in out, out
+
+
+def test_same_seed_same_metrics(datasets_root: Path, tmp_path: Path) -> None:
+    def metrics(where: Path) -> list[str]:
+        code, out = invoke("train", str(SMOKE / "sine-difo.yaml"), "--seed", "3",
+                           "--datasets", str(datasets_root), "--runs", str(where))
+        assert code == 0, out
+        (run,) = (where / "smoke-sine-difo").iterdir()
+        rows = RunDir(run).metrics() + RunDir(run).evals()
+        return [json.dumps({k: v for k, v in r.items() if k not in ("wall_s", "train/steps_per_s")})
+                for r in rows]
+
+    first, second = metrics(tmp_path / "a"), metrics(tmp_path / "b")
+    assert first == second and len(first) > 2
+
+
+def test_state_only_demos_without_actions_train(datasets_root: Path, tmp_path: Path) -> None:
+    rng = np.random.default_rng(0)
+    s = rng.uniform(0, 1, (500, 1))
+    obs = np.stack([s, np.clip(s + 0.1, 0, 1)], axis=1).astype(np.float32)  # (N, 2, 1), no acts
+    np.savez(tmp_path / "obs_only.npz", obs=obs)
+    code, out = invoke("train", str(SMOKE / "sine-difo.yaml"), "--set",
+                       f"demos.dataset={tmp_path / 'obs_only.npz'}", "--runs", str(tmp_path / "r"),
+                       "--datasets", str(datasets_root))
+    assert code == 0, out
+
+
+def test_difo_never_sees_expert_actions(datasets_root: Path) -> None:
+    from difo_cli import recipes
+    from difo_cli.experiment import load_task_demos
+
+    recipe = recipes.load(SMOKE / "sine-difo.yaml")
+    _, demos = load_task_demos(recipe, datasets_root)
+    assert not demos.has_actions
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["collect", "pointmase"], "unknown task 'pointmase'; did you mean 'pointmaze'?"),
+        (["train", "nope.yaml"], "nope.yaml: recipe file not found"),
+        (["train", str(SMOKE / "sine-difo.yaml"), "--set", "method.bce_wieght=1"],
+         "unknown key 'method.bce_wieght' (did you mean 'bce_weight'?)"),
+        (["train", str(SMOKE / "sine-difo.yaml"), "--set", "task=sinus"], "did you mean 'sine'"),
+        (["train", str(SMOKE / "pointmaze-difo.yaml"), "--datasets", "/nonexistent"],
+         "create it with `difo collect pointmaze`"),
+        (["eval", "{tmp}"], "no run directories found"),
+        (["train", str(SMOKE / "sine-difo.yaml"), "--seed", "1", "--seeds", "2"], "not both"),
+    ],
+)
+def test_bad_input_gives_one_line_and_exit_2(args: list[str], message: str, tmp_path: Path) -> None:
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    code, out = invoke(*args, *(["--runs", str(tmp_path)] if args[0] == "train" else []))
+    assert code == 2
+    assert message in " ".join(out.split()), out
+    assert "Traceback" not in out
+    assert not (tmp_path / "smoke-sine-difo").exists()  # nothing half-written
+
+
+def test_demos_that_do_not_fit_the_task(datasets_root: Path, tmp_path: Path) -> None:
+    code, out = invoke("train", str(SMOKE / "sine-difo.yaml"), "--set",
+                       "demos.dataset=difo/pointmaze/expert-v0", "--datasets", str(datasets_root),
+                       "--runs", str(tmp_path))
+    flat = " ".join(out.split())
+    assert code == 2 and "has 8 features, task 'sine' expects 1" in flat, out
+    assert not (tmp_path / "smoke-sine-difo").exists()
+
+
+def test_tasks_and_methods_list() -> None:
+    code, out = invoke("tasks")
+    assert code == 0 and "pointmaze" in out and "sine" in out
+    code, out = invoke("methods")
+    assert code == 0 and "difo" in out

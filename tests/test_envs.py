@@ -1,0 +1,84 @@
+"""Tasks build with the paper's dims, horizons and success semantics."""
+
+import numpy as np
+import pytest
+
+from difo_cli.envs.collect import collect
+from difo_cli.envs.experts.pointmaze import PointMazeExpert, shortest_path_successors
+from difo_cli.envs.registry import TASKS, get_task, make_env
+from difo_cli.envs.sine import MAX_STEP, SineEnv, expert_curve
+from difo_cli.errors import TaskError
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_task_builds_with_paper_dims(name: str) -> None:
+    spec = get_task(name)
+    env = make_env(spec)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (spec.obs_dim,) and obs.dtype == np.float32
+    assert env.observation_space.shape == (spec.obs_dim,)
+    assert env.spec is not None and env.spec.max_episode_steps == spec.horizon
+    env.close()
+
+
+def test_unknown_task_suggests_a_name() -> None:
+    with pytest.raises(TaskError, match="did you mean 'pointmaze'"):
+        get_task("pointmase")
+
+
+def test_sine_env_semantics() -> None:
+    env = SineEnv()
+    s, _ = env.reset(seed=3)
+    s2, r, term, trunc, _ = env.step(np.array([10.0], np.float32))  # clipped to +0.45
+    assert term and not trunc
+    assert s2[0] == pytest.approx(min(s[0] + MAX_STEP, 1.0))
+    assert r == pytest.approx(-abs(s2[0] - expert_curve(s)[0]), abs=1e-6)
+    a, _ = SineEnv().reset(seed=3)
+    b, _ = SineEnv().reset(seed=3)
+    assert a == b  # seeded through the env's own RNG
+    assert np.all(np.abs(expert_curve(np.linspace(0, 1, 1001)) - np.linspace(0, 1, 1001)) < MAX_STEP)
+
+
+def test_pointmaze_layout_and_fixed_horizon() -> None:
+    spec = get_task("pointmaze")
+    env = make_env(spec)
+    obs, _ = env.reset(seed=1)
+    inner = env.unwrapped
+    np.testing.assert_allclose(obs[0:2], inner.point_env.data.qpos[:2], atol=1e-6)  # observation
+    np.testing.assert_allclose(obs[4:6], inner.goal, atol=1e-6)  # desired_goal
+    np.testing.assert_allclose(obs[6:8], obs[0:2])  # achieved_goal
+    steps, done = 0, False
+    while not done:
+        _, _, term, trunc, info = env.step(np.zeros(2, np.float32))
+        steps += 1
+        done = term or trunc
+    assert steps == 600 and trunc and not term and "is_success" in info
+
+
+def test_pointmaze_expert_succeeds_at_the_final_step() -> None:
+    spec = get_task("pointmaze")
+    env = make_env(spec)
+    expert = PointMazeExpert(env, np.random.default_rng(0))
+    obs, _ = env.reset(seed=5)
+    dists = []
+    done = False
+    while not done:
+        obs, _, term, trunc, info = env.step(expert.act(obs))
+        dists.append(np.linalg.norm(obs[0:2] - obs[4:6]))
+        done = term or trunc
+    assert info["is_success"] == (dists[-1] <= 0.45) and info["is_success"]
+
+
+def test_bfs_successors_follow_shortest_paths() -> None:
+    maze = [[1, 1, 1, 1], [1, 0, 0, 1], [1, 1, 0, 1], [1, 1, 1, 1]]
+    nxt = shortest_path_successors(maze, (2, 2))
+    assert nxt[(1, 1)] == (1, 2) and nxt[(1, 2)] == (2, 2) and (0, 0) not in nxt
+
+
+def test_collect_measures_success_over_at_least_50_episodes() -> None:
+    result = collect(get_task("pointmaze-umaze"), 3, 0, "pytest")
+    meta = result.demos.metadata
+    assert len(result.demos.trajectories) == 3 and result.n_attempted >= 50
+    assert meta["measured_success"] == result.n_successful / result.n_attempted >= 0.9
+    assert all(t.success for t in result.demos.trajectories)
+    assert {"task", "env_id", "expert", "seed", "command", "versions"} <= set(meta)

@@ -1,0 +1,66 @@
+from pathlib import Path
+
+import pytest
+
+from difo_cli import recipes
+from difo_cli.errors import RecipeError
+
+ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = sorted((ROOT / "recipes").glob("**/*.yaml"))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: str(p.relative_to(ROOT)))
+def test_shipped_recipes_validate_and_round_trip(path: Path, tmp_path: Path) -> None:
+    recipe = recipes.load(path)
+    out = tmp_path / "r.yaml"
+    out.write_text(recipes.dump(recipe))
+    assert recipes.load(out) == recipe
+
+
+def test_paper_settings_in_pointmaze_recipe() -> None:
+    r = recipes.load(ROOT / "recipes" / "pointmaze.yaml")
+    m = r.method
+    assert (m.bce_weight, m.mse_weight, m.logit_scale, m.emb_dim) == (0.1, 1.0, 10, 128)
+    assert m.units == [256, 256, 256] and m.reward_t_range == (250, 750)
+    assert r.rl.n_envs * r.rl.train_freq == 64 and r.rl.gradient_steps == 8
+    assert r.demos.n_trajectories == 60 and r.budget.env_steps == 1_000_000
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "r.yaml"
+    p.write_text(text)
+    return p
+
+
+BASE = (ROOT / "recipes" / "smoke" / "sine-difo.yaml").read_text()
+
+
+def test_unknown_key_says_did_you_mean(tmp_path: Path) -> None:
+    p = write(tmp_path, BASE.replace("emb_dim: 16", "emb_dimm: 16"))
+    with pytest.raises(RecipeError, match=r"unknown key 'method.emb_dimm' \(did you mean 'emb_dim'\?\)"):
+        recipes.load(p)
+    with pytest.raises(RecipeError, match=r"r.yaml: unknown key 'budgt'"):
+        recipes.load(write(tmp_path, BASE + "budgt: {env_steps: 3}\n"))
+
+
+def test_overrides_are_typed_and_validated(tmp_path: Path) -> None:
+    p = write(tmp_path, BASE)
+    r = recipes.load(p, ["method.bce_weight=0.01", "rl.net_arch=[8, 8]", "seeds=[3]"])
+    assert r.method.bce_weight == 0.01 and r.rl.net_arch == [8, 8] and r.seeds == [3]
+    with pytest.raises(RecipeError, match=r"method\.bce_weight"):
+        recipes.load(p, ["method.bce_weight=-1"])
+    with pytest.raises(RecipeError, match=r"unknown key 'method\.bce'"):
+        recipes.load(p, ["method.bce=1"])
+    with pytest.raises(RecipeError, match="key=value"):
+        recipes.load(p, ["method.bce_weight"])
+
+
+def test_bad_files(tmp_path: Path) -> None:
+    with pytest.raises(RecipeError, match="not found"):
+        recipes.load(tmp_path / "nope.yaml")
+    with pytest.raises(RecipeError, match="not valid YAML"):
+        recipes.load(write(tmp_path, "a: [1, 2"))
+    with pytest.raises(RecipeError, match="mapping"):
+        recipes.load(write(tmp_path, "- 1\n- 2\n"))
+    with pytest.raises(RecipeError, match=r"method\.name"):
+        recipes.load(write(tmp_path, BASE.replace("name: difo,", "name: difoo,")))

@@ -1,0 +1,42 @@
+import math
+
+import pytest
+import torch
+
+from difo_cli.diffusion.schedule import NoiseSchedule, cosine_betas
+
+
+def test_cosine_betas_match_closed_form() -> None:
+    betas = cosine_betas(1000)
+
+    def abar(tau: float) -> float:
+        return math.cos((tau + 0.008) / 1.008 * math.pi / 2) ** 2
+
+    for i in (0, 1, 499, 998):
+        assert betas[i].item() == pytest.approx(1 - abar((i + 1) / 1000) / abar(i / 1000), rel=1e-12)
+    assert betas[-1].item() == pytest.approx(0.999)  # the cap
+    assert torch.all(betas[1:] >= betas[:-1])
+
+
+def test_matches_diffusers_squaredcos_cap_v2() -> None:
+    diffusers = pytest.importorskip("diffusers")
+    ref = diffusers.DDPMScheduler(num_train_timesteps=1000, beta_schedule="squaredcos_cap_v2")
+    ours = NoiseSchedule(1000)
+    torch.testing.assert_close(ours.alphas_cumprod, ref.alphas_cumprod.float(), rtol=1e-5, atol=1e-7)
+    x0, noise = torch.randn(16, 5), torch.randn(16, 5)
+    t = torch.randint(0, 1000, (16,))
+    torch.testing.assert_close(ours.add_noise(x0, noise, t), ref.add_noise(x0, noise, t))
+
+
+def test_add_noise_endpoints() -> None:
+    s = NoiseSchedule(1000)
+    x0, noise = torch.ones(4, 3), torch.randn(4, 3)
+    early = s.add_noise(x0, noise, torch.zeros(4, dtype=torch.long))
+    late = s.add_noise(x0, noise, torch.full((4,), 999))
+    assert torch.allclose(early, x0, atol=0.02)  # almost no noise at t = 0
+    assert torch.allclose(late, noise, atol=1e-3)  # almost pure noise at t = T − 1
+
+
+def test_sample_timesteps_range() -> None:
+    t = NoiseSchedule(1000).sample_timesteps(10_000, 250, 750, torch.device("cpu"))
+    assert t.min() >= 250 and t.max() < 750 and t.dtype == torch.long
