@@ -133,3 +133,12 @@ def test_tasks_and_methods_list() -> None:
     assert code == 0 and "pointmaze" in out and "sine" in out
     code, out = invoke("methods")
     assert code == 0 and "difo" in out
+
+
+def test_train_collects_missing_demos_when_asked(tmp_path: Path) -> None:
+    data = tmp_path / "data"
+    code, out = invoke("train", str(SMOKE / "pointmaze-difo.yaml"), "--collect", "--datasets", str(data),
+                       "--runs", str(tmp_path / "runs"), "--set", "budget.env_steps=64",
+                       "--set", "eval.every=64")
+    assert code == 0, out
+    assert (data / "difo" / "pointmaze" / "expert-v0" / "data" / "metadata.json").is_file()

@@ -4,18 +4,24 @@ from __future__ import annotations
 
 import math
 import shlex
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import numpy as np
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import BarColumn, TaskID, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import Progress as ProgressBar
 from rich.table import Table
 
 from difo_cli.errors import DifoError
+
+if TYPE_CHECKING:
+    from difo_cli.methods.adversarial import Progress
+    from difo_cli.rl.evaluation import EvalResult
+    from difo_cli.runs import RunDir
 
 app = typer.Typer(help="Imitation learning from observation: collect demos, train DIFO, evaluate.",
                   no_args_is_help=True, add_completion=False)
@@ -103,8 +109,10 @@ def collect(
                           f"({result.n_attempted - result.n_successful} failed)")
 
 
-def _progress_printer(progress: Progress, task_id: object):  # type: ignore[no-untyped-def]
-    def update(p) -> None:  # type: ignore[no-untyped-def]
+def _progress_printer(bar: ProgressBar, task_id: TaskID) -> Callable[[Progress], None]:
+    """Render the trainer's progress reports on a rich bar."""
+
+    def update(p: Progress) -> None:
         info = f"{p.steps_per_s:6.0f} steps/s"
         if not math.isnan(p.train_success_rate):
             info += f"  train success {p.train_success_rate:5.1%}"
@@ -114,7 +122,7 @@ def _progress_printer(progress: Progress, task_id: object):  # type: ignore[no-u
             e = p.last_eval
             info += (f"  eval success {e.success_rate:5.1%}" if not math.isnan(e.success_rate)
                      else f"  eval return {e.return_mean:8.3f}")
-        progress.update(task_id, completed=p.env_steps, info=info)  # type: ignore[arg-type]
+        bar.update(task_id, completed=p.env_steps, info=info)
 
     return update
 
@@ -148,7 +156,7 @@ def train(
             columns = [TextColumn(f"seed {s}"), BarColumn(), TextColumn("{task.completed:>9,.0f}/"
                        "{task.total:,.0f}"), TimeElapsedColumn(), TimeRemainingColumn(),
                        TextColumn("{task.fields[info]}")]
-            with Progress(*columns, console=console, transient=False) as bar:
+            with ProgressBar(*columns, console=console, transient=False) as bar:
                 tid = bar.add_task("train", total=recipe.budget.env_steps, info="")
                 run, result = train_one(recipe, s, runs, datasets, _command(ctx),
                                         _progress_printer(bar, tid))
@@ -164,7 +172,7 @@ def _fmt(values: list[float]) -> str:
     return f"{np.nanmean(arr):.3f} ± {np.nanstd(arr):.3f}"
 
 
-def _print_results(results: list, title: str) -> None:  # type: ignore[type-arg]
+def _print_results(results: list[tuple[object, RunDir, EvalResult]], title: str) -> None:
     table = Table("seed", "return", "success", "episodes", "run", title=title)
     for s, run, r in results:
         table.add_row(str(s), f"{r.return_mean:.3f} ± {r.return_std:.3f}",

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import torch
+from stable_baselines3.common.base_class import BaseAlgorithm
 
 from difo_cli import data
 from difo_cli.data import DemoSet
@@ -63,21 +64,28 @@ def train(
     return run, result
 
 
-def evaluate_run(
-    run: RunDir, episodes: int, checkpoint: str, deterministic: bool, seed: int
-) -> EvalResult:
-    """Rebuild the run's policy from ``checkpoints/<checkpoint>/policy.pt`` and evaluate it."""
+def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) -> BaseAlgorithm:
+    """The run's agent with ``checkpoints/<checkpoint>/policy.pt``, on fresh seeded envs
+    (``agent.get_env()``; close it when done)."""
     recipe = run.recipe()
     weights = run.checkpoint_dir(checkpoint) / "policy.pt"
     if not weights.is_file():
         raise RunError(f"{run.path}: no checkpoint '{checkpoint}' ({weights} missing); "
                        "the run may have stopped before its first evaluation")
-    task = get_task(recipe.task)
     device = resolve_device(recipe.device)
-    venv = make_vec_env(task, min(episodes, 10), seed)
+    venv = make_vec_env(get_task(recipe.task), n_envs, seed)
+    agent = build_agent(recipe.rl.model_copy(update={"buffer_size": 1}), venv, seed, device)
+    agent.policy.load_state_dict(torch.load(weights, map_location=device, weights_only=True))
+    return agent
+
+
+def evaluate_run(
+    run: RunDir, episodes: int, checkpoint: str, deterministic: bool, seed: int
+) -> EvalResult:
+    """Rebuild the run's policy from a checkpoint and evaluate it on ``episodes`` episodes."""
+    agent = load_policy(run, checkpoint, min(episodes, 10), seed)
+    venv = agent.get_env()
     try:
-        agent = build_agent(recipe.rl.model_copy(update={"buffer_size": 1}), venv, seed, device)
-        agent.policy.load_state_dict(torch.load(weights, map_location=device, weights_only=True))
         return evaluate(agent, venv, episodes, deterministic)
     finally:
         venv.close()

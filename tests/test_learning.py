@@ -1,0 +1,28 @@
+"""DIFO learns: on Sine, the shipped recipe moves the policy onto the expert curve."""
+
+from pathlib import Path
+
+import numpy as np
+
+from difo_cli import recipes
+from difo_cli.envs.sine import MAX_STEP, expert_curve
+from difo_cli.experiment import load_policy, train
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def curve_error(actions: np.ndarray, s: np.ndarray) -> float:
+    return float(np.abs(np.clip(s + actions, 0, 1) - expert_curve(s)).mean())
+
+
+def test_difo_policy_lands_on_the_sine_curve(tmp_path: Path) -> None:
+    recipe = recipes.load(ROOT / "recipes" / "sine.yaml", ["eval.every=100000", "eval.episodes=50"])
+    run, _ = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    agent = load_policy(run, "last")
+    s = np.linspace(0, 1, 2001, dtype=np.float32)[:, None]
+    learned = curve_error(agent.predict(s, deterministic=True)[0], s)
+    rng = np.random.default_rng(0)
+    random_policy = curve_error(rng.uniform(-MAX_STEP, MAX_STEP, s.shape), s)
+    standing_still = curve_error(np.zeros_like(s), s)
+    assert learned < 0.5 * random_policy, (learned, random_policy)
+    assert learned < 0.6 * standing_still, (learned, standing_still)
