@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import shlex
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -110,7 +110,9 @@ def collect(
 
 
 def _progress_printer(bar: ProgressBar, task_id: TaskID) -> Callable[[Progress], None]:
-    """Render the trainer's progress reports on a rich bar."""
+    """Render the trainer's progress reports on a rich bar; when the output is not a terminal
+    (a log file), print one line per evaluation instead."""
+    last_logged: list[object] = [None]
 
     def update(p: Progress) -> None:
         info = f"{p.steps_per_s:6.0f} steps/s"
@@ -123,6 +125,9 @@ def _progress_printer(bar: ProgressBar, task_id: TaskID) -> Callable[[Progress],
             info += (f"  eval success {e.success_rate:5.1%}" if not math.isnan(e.success_rate)
                      else f"  eval return {e.return_mean:8.3f}")
         bar.update(task_id, completed=p.env_steps, info=info)
+        if not console.is_terminal and p.last_eval is not None and p.last_eval is not last_logged[0]:
+            last_logged[0] = p.last_eval
+            console.print(f"{p.env_steps:>10,} env steps  {info.strip()}", highlight=False)
 
     return update
 
@@ -172,7 +177,7 @@ def _fmt(values: list[float]) -> str:
     return f"{np.nanmean(arr):.3f} ± {np.nanstd(arr):.3f}"
 
 
-def _print_results(results: list[tuple[object, RunDir, EvalResult]], title: str) -> None:
+def _print_results(results: Sequence[tuple[object, RunDir, EvalResult]], title: str) -> None:
     table = Table("seed", "return", "success", "episodes", "run", title=title)
     for s, run, r in results:
         table.add_row(str(s), f"{r.return_mean:.3f} ± {r.return_std:.3f}",

@@ -85,6 +85,8 @@ def evaluate_run(
     """Rebuild the run's policy from a checkpoint and evaluate it on ``episodes`` episodes."""
     agent = load_policy(run, checkpoint, min(episodes, 10), seed)
     venv = agent.get_env()
+    if venv is None:
+        raise RuntimeError("load_policy returned an agent without envs")
     try:
         return evaluate(agent, venv, episodes, deterministic)
     finally:

@@ -17,7 +17,7 @@ from difo_cli.errors import RecipeError
 from difo_cli.methods.registry import MethodConfig
 from difo_cli.rl.agents import RLConfig
 
-FORMAT_VERSION = 1
+FORMAT_VERSION: Literal[1] = 1
 
 
 class _Frozen(BaseModel):
