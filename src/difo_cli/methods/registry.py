@@ -8,10 +8,10 @@ from typing import Annotated, Any
 
 from pydantic import Field
 
-from difo_cli.methods import difo
+from difo_cli.methods import difo, gaifo
 from difo_cli.methods.base import Discriminator, StateNormalizer
 
-MethodConfig = Annotated[difo.DifoConfig, Field(discriminator="name")]
+MethodConfig = Annotated[difo.DifoConfig | gaifo.GaifoConfig, Field(discriminator="name")]
 
 
 @dataclass(frozen=True)
@@ -28,5 +28,10 @@ METHODS: dict[str, MethodInfo] = {
         "difo", difo.DifoConfig,
         "conditional diffusion discriminator, reward softplus(λσ(L_A − L_E)) (NeurIPS 2024)",
         difo.build,
+    ),
+    "gaifo": MethodInfo(
+        "gaifo", gaifo.GaifoConfig,
+        "MLP discriminator on (s, s'), BCE, reward softplus(logit) (Torabi et al. 2018)",
+        gaifo.build,
     ),
 }

@@ -1,0 +1,74 @@
+"""GAIfO: Generative Adversarial Imitation from Observation (Torabi et al., 2018).
+
+An MLP discriminator D(s, s') = σ(f(s, s')) on state transitions is trained with binary
+cross-entropy (expert = 1, agent = 0), and the policy's reward is the GAIL reward
+
+    r(s, s') = −log(1 − D(s, s')) = softplus(f(s, s')).
+
+Following the DIFO paper's baseline (official notes §3.1): 5 hidden layers of 128 ReLU units,
+Adam lr 1e-4, 64 expert + 64 agent transitions per step, no gradient penalty. Inputs go through
+the same frozen expert-range normaliser as DIFO's (the authors' RunningNorm keeps updating
+from agent batches), so the two methods differ only in the discriminator.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import torch
+import torch.nn.functional as F
+from pydantic import Field
+from torch import nn
+
+from difo_cli.methods.base import AdversarialConfig, Discriminator, StateNormalizer, TransitionBatch
+
+
+class GaifoConfig(AdversarialConfig):
+    name: Literal["gaifo"] = "gaifo"
+    hidden: list[Annotated[int, Field(gt=0)]] = Field(default=[128] * 5, min_length=1)
+
+
+def mlp(in_dim: int, hidden: list[int], out_dim: int) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for width in hidden:
+        layers += [nn.Linear(in_dim, width), nn.ReLU()]
+        in_dim = width
+    return nn.Sequential(*layers, nn.Linear(in_dim, out_dim))
+
+
+class GaifoDiscriminator(Discriminator):
+    def __init__(self, config: GaifoConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
+        super().__init__()
+        self.normalizer = normalizer
+        self.net = mlp(2 * obs_dim, list(config.hidden), 1)
+
+    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        x = torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=-1)
+        return self.net(x).squeeze(-1)
+
+    def loss(
+        self, expert: TransitionBatch, agent: TransitionBatch
+    ) -> tuple[torch.Tensor, dict[str, float]]:
+        n_e = len(expert.obs)
+        logits = self.logits_expert_is_high(torch.cat([expert.obs, agent.obs]),
+                                            torch.cat([expert.next_obs, agent.next_obs]))
+        labels = torch.cat([torch.ones(n_e), torch.zeros(len(agent.obs))]).to(logits.device)
+        bce = F.binary_cross_entropy_with_logits(logits, labels)
+        with torch.no_grad():
+            correct = (logits > 0) == labels.bool()
+            stats = {
+                "disc/loss": bce.item(), "disc/bce": bce.item(),
+                "disc/accuracy": correct.float().mean().item(),
+                "disc/expert_accuracy": correct[:n_e].float().mean().item(),
+                "disc/agent_accuracy": correct[n_e:].float().mean().item(),
+            }
+        return bce, stats
+
+    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        return F.softplus(self.logits_expert_is_high(obs, next_obs))
+
+
+def build(config: GaifoConfig, obs_shape: tuple[int, ...], normalizer: StateNormalizer) -> GaifoDiscriminator:
+    if len(obs_shape) != 1:
+        raise ValueError(f"GAIfO's MLP discriminator needs vector states, got shape {obs_shape}")
+    return GaifoDiscriminator(config, obs_shape[0], normalizer)

@@ -1,0 +1,50 @@
+"""Contract tests over the method registry: every method trains on the shared harness."""
+
+from pathlib import Path
+
+import pytest
+import torch
+
+from difo_cli import recipes
+from difo_cli.experiment import load_task_demos, train
+from difo_cli.methods.base import StateNormalizer, TransitionBatch
+from difo_cli.methods.registry import METHODS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def smoke_recipe(name: str) -> recipes.Recipe:
+    path = ROOT / "recipes" / "smoke" / f"sine-{name}.yaml"
+    assert path.is_file(), f"every method needs a smoke recipe: add {path.relative_to(ROOT)}"
+    return recipes.load(path)
+
+
+@pytest.mark.parametrize("name", sorted(METHODS))
+def test_one_short_training_run_on_sine(name: str, datasets_root: Path, tmp_path: Path) -> None:
+    recipe = smoke_recipe(name)
+    assert recipe.method.name == name
+    run, result = train(recipe, 0, tmp_path, datasets_root, "pytest")
+    assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
+    assert any("disc/loss" in row for row in run.metrics())
+
+
+@pytest.mark.parametrize("name", sorted(METHODS))
+def test_discriminator_loss_falls_on_fixed_batches(name: str, datasets_root: Path) -> None:
+    recipe = smoke_recipe(name)
+    _, demos = load_task_demos(recipe, datasets_root)
+    assert not demos.has_actions or METHODS[name].uses_expert_actions
+    pairs = demos.obs_pairs()
+    torch.manual_seed(0)
+    disc = METHODS[name].build(recipe.method, demos.obs_shape, StateNormalizer.from_pairs(pairs))
+    expert = TransitionBatch(torch.as_tensor(pairs.obs[:128]), torch.as_tensor(pairs.next_obs[:128]))
+    agent_obs = torch.rand(128, 1)
+    agent = TransitionBatch(agent_obs, (agent_obs + 0.3).clamp(0, 1))
+    opt = torch.optim.Adam(disc.parameters(), lr=1e-3)
+    losses = []
+    for _ in range(150):
+        loss, _ = disc.loss(expert, agent)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+    assert sum(losses[-10:]) / 10 < 0.7 * sum(losses[:10]) / 10
