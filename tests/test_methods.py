@@ -13,19 +13,28 @@ from difo_cli.methods.registry import METHODS
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def smoke_recipe(name: str) -> recipes.Recipe:
+PPO_SMOKE = ("rl={algo: ppo, n_envs: 4, n_steps: 16, batch_size: 32, n_epochs: 2, "
+             "net_arch: [32, 32], disc_buffer_size: 1000}")
+
+
+def smoke_recipe(name: str, overrides: list[str] | None = None) -> recipes.Recipe:
     path = ROOT / "recipes" / "smoke" / f"sine-{name}.yaml"
     assert path.is_file(), f"every method needs a smoke recipe: add {path.relative_to(ROOT)}"
-    return recipes.load(path)
+    return recipes.load(path, overrides)
 
 
+@pytest.mark.parametrize("algo", ["sac", "ppo"])
 @pytest.mark.parametrize("name", sorted(METHODS))
-def test_one_short_training_run_on_sine(name: str, datasets_root: Path, tmp_path: Path) -> None:
-    recipe = smoke_recipe(name)
-    assert recipe.method.name == name
+def test_one_short_training_run_on_sine(
+    name: str, algo: str, datasets_root: Path, tmp_path: Path
+) -> None:
+    recipe = smoke_recipe(name, [PPO_SMOKE] if algo == "ppo" else [])
+    assert recipe.method.name == name and recipe.rl.algo == algo
     run, result = train(recipe, 0, tmp_path, datasets_root, "pytest")
     assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
-    assert any("disc/loss" in row for row in run.metrics())
+    rows = run.metrics()
+    assert any("disc/loss" in row for row in rows)
+    assert any(f"{algo}/learning_rate" in row for row in rows)
 
 
 @pytest.mark.parametrize("name", sorted(METHODS))

@@ -16,7 +16,7 @@ from difo_cli.methods.adversarial import AdversarialTrainer, ProgressFn
 from difo_cli.methods.base import StateNormalizer
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
-from difo_cli.rl.agents import build_agent, make_vec_env
+from difo_cli.rl.agents import SACConfig, build_agent, make_vec_env
 from difo_cli.rl.evaluation import EvalResult, evaluate
 from difo_cli.runs import RunDir, resolve_device, seed_everything
 
@@ -74,7 +74,9 @@ def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) ->
                        "the run may have stopped before its first evaluation")
     device = resolve_device(recipe.device)
     venv = make_vec_env(get_task(recipe.task), n_envs, seed)
-    agent = build_agent(recipe.rl.model_copy(update={"buffer_size": 1}), venv, seed, device)
+    rl = recipe.rl  # evaluation never fills SAC's replay buffer: do not allocate it
+    rl = rl.model_copy(update={"buffer_size": 1}) if isinstance(rl, SACConfig) else rl
+    agent = build_agent(rl, venv, seed, device)
     agent.policy.load_state_dict(torch.load(weights, map_location=device, weights_only=True))
     return agent
 

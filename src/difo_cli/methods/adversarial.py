@@ -1,10 +1,13 @@
 """The one adversarial loop every discriminator-based method runs on.
 
-Each round (official notes §2.1): the agent collects ``n_envs × train_freq`` transitions, the
-discriminator takes ``n_disc_updates_per_round`` steps on ``batch_size`` expert + as many agent
-transitions (uniform over the agent's whole replay history), then SAC takes its gradient steps
-on batches whose rewards the *current* discriminator recomputes at sample time.
-The loop is SB3's own ``learn``; difo hooks in through a callback at the end of each rollout.
+Each round (official notes §2.1): the agent collects a rollout, the discriminator takes
+``n_disc_updates_per_round`` steps on ``batch_size`` expert + as many agent transitions, then
+the agent updates. With SAC a rollout is ``n_envs × train_freq`` transitions, agent transitions
+come uniformly from the whole replay history, and rewards are recomputed by the *current*
+discriminator whenever SAC samples a batch. With PPO a rollout is ``n_envs × n_steps``
+transitions whose rewards are fixed at collection time, and agent transitions come from the
+last ``disc_buffer_size`` steps. The loop is SB3's own ``learn``; difo hooks in through a
+callback at the end of each rollout.
 """
 
 from __future__ import annotations
@@ -14,19 +17,22 @@ import math
 import time
 from collections import defaultdict
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 import torch
+from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecEnv
 
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec
 from difo_cli.methods.base import Discriminator, TransitionBatch
 from difo_cli.recipes import Recipe
-from difo_cli.rl.agents import build_agent, make_vec_env
+from difo_cli.rl.agents import SACConfig, build_agent, make_vec_env
 from difo_cli.rl.evaluation import EvalResult, evaluate
 from difo_cli.rl.relabel import RelabelingReplayBuffer
+from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv
 from difo_cli.runs import RunDir, atomic_torch_save, atomic_write_text
 
 EVAL_SEED_OFFSET = 1_000_003
@@ -42,6 +48,14 @@ class Progress(NamedTuple):
 
 
 ProgressFn = Callable[[Progress], None]
+
+
+class AgentTransitions(Protocol):
+    """Where the discriminator's agent rows come from (SAC's replay buffer or PPO's history)."""
+
+    def size(self) -> int: ...
+
+    def sample_obs_pairs(self, batch_size: int) -> tuple[torch.Tensor, torch.Tensor]: ...
 
 
 class ExpertSampler:
@@ -78,11 +92,18 @@ class AdversarialTrainer:
     ) -> None:
         self.recipe, self.task, self.run, self.progress = recipe, task, run, progress
         self.config = recipe.method
-        self.venv = make_vec_env(task, recipe.rl.n_envs, seed)
         self.eval_venv = make_vec_env(task, min(recipe.eval.episodes, 10), seed + EVAL_SEED_OFFSET)
-        self.agent = build_agent(recipe.rl, self.venv, seed, device, RelabelingReplayBuffer)
-        self.buffer: RelabelingReplayBuffer = self.agent.replay_buffer  # type: ignore[assignment]
-        self.buffer.reward_fn = self.reward
+        self.venv: VecEnv = make_vec_env(task, recipe.rl.n_envs, seed)
+        self.agent_transitions: AgentTransitions
+        if isinstance(recipe.rl, SACConfig):
+            self.agent = build_agent(recipe.rl, self.venv, seed, device, RelabelingReplayBuffer)
+            buffer: RelabelingReplayBuffer = self.agent.replay_buffer  # type: ignore[union-attr,assignment]
+            buffer.reward_fn = self.reward
+            self.agent_transitions = buffer
+        else:
+            self.venv = LearnedRewardVecEnv(self.venv, self.reward, recipe.rl.disc_buffer_size, device)
+            self.agent = build_agent(recipe.rl, self.venv, seed, device)
+            self.agent_transitions = self.venv.history
         self.discriminator = discriminator.to(device)
         self.disc_optimizer = torch.optim.Adam(
             self.discriminator.parameters(), lr=self.config.disc_lr, fused=True
@@ -98,13 +119,18 @@ class AdversarialTrainer:
         self.discriminator.train()
         return r
 
+    def learned_reward_mean(self) -> float:
+        """Mean learned reward of the last SAC batch or PPO step."""
+        source = self.agent.replay_buffer if isinstance(self.agent, SAC) else self.venv
+        return float(getattr(source, "last_reward_mean", float("nan")))
+
     def train_discriminator(self) -> dict[str, float]:
         """``n_disc_updates_per_round`` steps; returns the mean of each stat."""
         sums: dict[str, float] = defaultdict(float)
         n = self.config.n_disc_updates_per_round
         for _ in range(n):
             expert = self.expert.sample()
-            agent = TransitionBatch(*self.buffer.sample_obs_pairs(self.config.batch_size))
+            agent = TransitionBatch(*self.agent_transitions.sample_obs_pairs(self.config.batch_size))
             loss, stats = self.discriminator.loss(expert, agent)
             self.disc_optimizer.zero_grad(set_to_none=True)
             loss.backward()
@@ -166,7 +192,7 @@ class _RoundCallback(BaseCallback):
 
     def _on_rollout_end(self) -> None:
         t = self.trainer
-        if t.buffer.size() > 0 and t.config.n_disc_updates_per_round > 0:
+        if t.agent_transitions.size() > 0 and t.config.n_disc_updates_per_round > 0:
             for k, v in t.train_discriminator().items():
                 self.disc_sums[k] += v
             self.disc_rounds += 1
@@ -200,8 +226,9 @@ class _RoundCallback(BaseCallback):
             "env_steps": self.num_timesteps, "wall_s": time.perf_counter() - self.start,
             "train/steps_per_s": self._fps(), "train/success_rate": success,
             "train/return_mean": ret, "train/episodes": len(t.agent.ep_info_buffer or []),
-            "train/learned_reward_mean": t.buffer.last_reward_mean,
-            **{f"sac/{k.split('/')[-1]}": float(v) for k, v in sb3.items() if k.startswith("train/")},
+            "train/learned_reward_mean": t.learned_reward_mean(),
+            **{f"{t.recipe.rl.algo}/{k.split('/')[-1]}": float(v) for k, v in sb3.items()
+               if k.startswith("train/")},
             **{k: v / self.disc_rounds for k, v in self.disc_sums.items()},
         }
         self.disc_sums.clear()

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
-from stable_baselines3 import SAC
+from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor
@@ -35,24 +35,60 @@ class SACConfig(BaseModel):
     gradient_steps: Annotated[int, Field(gt=0)] = 8
 
 
-RLConfig = Annotated[SACConfig, Field(discriminator="algo")]
+class PPOConfig(BaseModel):
+    """PPO with the authors' imitation settings (official notes §5.4, ``ppo_il_door``): a round
+    is one rollout of ``n_envs × n_steps`` transitions whose rewards the discriminator fixes at
+    collection time; the discriminator samples the last ``disc_buffer_size`` transitions."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    algo: Literal["ppo"] = "ppo"
+    lr: Annotated[float, Field(gt=0)] = 1e-4
+    n_envs: Annotated[int, Field(gt=0)] = 8
+    n_steps: Annotated[int, Field(gt=0)] = 256
+    batch_size: Annotated[int, Field(gt=0)] = 128
+    n_epochs: Annotated[int, Field(gt=0)] = 5
+    gamma: Annotated[float, Field(gt=0, le=1)] = 0.99
+    gae_lambda: Annotated[float, Field(ge=0, le=1)] = 0.95
+    clip_range: Annotated[float, Field(gt=0)] = 0.2
+    ent_coef: Annotated[float, Field(ge=0)] = 0.0
+    vf_coef: Annotated[float, Field(ge=0)] = 0.5
+    max_grad_norm: Annotated[float, Field(gt=0)] = 0.6
+    net_arch: list[Annotated[int, Field(gt=0)]] = [64, 64]
+    disc_buffer_size: Annotated[int, Field(gt=0)] = 10_000
+
+
+RLConfig = Annotated[SACConfig | PPOConfig, Field(discriminator="algo")]
 
 
 def build_agent(
-    config: SACConfig, venv: VecEnv, seed: int, device: str,
+    config: SACConfig | PPOConfig, venv: VecEnv, seed: int, device: str,
     replay_buffer_class: type[ReplayBuffer] = ReplayBuffer,
-) -> SAC:
-    """An SB3 SAC that logs nowhere (difo writes its own metrics)."""
+) -> SAC | PPO:
+    """An SB3 agent that logs nowhere (difo writes its own metrics).
+
+    ``replay_buffer_class`` is SAC's; PPO gets its rewards from the env it is given.
+    """
     # Fused Adam: one kernel per step instead of one per parameter tensor (CPU and CUDA).
     kwargs: dict[str, Any] = {"net_arch": list(config.net_arch), "optimizer_kwargs": {"fused": True}}
-    agent = SAC(
-        "MlpPolicy", venv, learning_rate=config.lr, buffer_size=config.buffer_size,
-        learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
-        gamma=config.gamma, train_freq=(config.train_freq, "step"),
-        gradient_steps=config.gradient_steps, ent_coef=config.ent_coef,
-        replay_buffer_class=replay_buffer_class, policy_kwargs=kwargs, seed=seed,
-        device=device, verbose=0,
-    )
+    agent: SAC | PPO
+    if isinstance(config, SACConfig):
+        agent = SAC(
+            "MlpPolicy", venv, learning_rate=config.lr, buffer_size=config.buffer_size,
+            learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
+            gamma=config.gamma, train_freq=(config.train_freq, "step"),
+            gradient_steps=config.gradient_steps, ent_coef=config.ent_coef,
+            replay_buffer_class=replay_buffer_class, policy_kwargs=kwargs, seed=seed,
+            device=device, verbose=0,
+        )
+    else:
+        agent = PPO(
+            "MlpPolicy", venv, learning_rate=config.lr, n_steps=config.n_steps,
+            batch_size=config.batch_size, n_epochs=config.n_epochs, gamma=config.gamma,
+            gae_lambda=config.gae_lambda, clip_range=config.clip_range, ent_coef=config.ent_coef,
+            vf_coef=config.vf_coef, max_grad_norm=config.max_grad_norm, policy_kwargs=kwargs,
+            seed=seed, device=device, verbose=0,
+        )
     agent.set_logger(Logger(folder=None, output_formats=[]))
     return agent
 

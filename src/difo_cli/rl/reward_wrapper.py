@@ -1,0 +1,75 @@
+"""Rewards from the discriminator at collection time, for on-policy backends (PPO).
+
+Official notes §2.3: PPO trains on rewards fixed when the rollout was collected; the next
+state of a finished episode is SB3's ``terminal_observation``, not the reset observation
+the VecEnv returns in its place.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
+
+from difo_cli.rl.relabel import RewardFn
+
+
+class TransitionHistory:
+    """The last ``capacity`` agent transitions (s, s'), which the discriminator samples from."""
+
+    def __init__(self, capacity: int, obs_shape: tuple[int, ...], device: str) -> None:
+        self.obs = np.zeros((capacity, *obs_shape), np.float32)
+        self.next_obs = np.zeros((capacity, *obs_shape), np.float32)
+        self.capacity, self.device = capacity, device
+        self.pos, self.full = 0, False
+
+    def add(self, obs: np.ndarray, next_obs: np.ndarray) -> None:
+        for o, n in zip(obs, next_obs, strict=True):
+            self.obs[self.pos], self.next_obs[self.pos] = o, n
+            self.pos = (self.pos + 1) % self.capacity
+            self.full = self.full or self.pos == 0
+
+    def size(self) -> int:
+        return self.capacity if self.full else self.pos
+
+    def sample_obs_pairs(self, batch_size: int) -> tuple[torch.Tensor, torch.Tensor]:
+        inds = np.random.randint(0, self.size(), size=batch_size)
+        return (torch.as_tensor(self.obs[inds], device=self.device),
+                torch.as_tensor(self.next_obs[inds], device=self.device))
+
+
+class LearnedRewardVecEnv(VecEnvWrapper):
+    """Replaces every step's reward with ``reward_fn(s, s')`` and records the transition.
+
+    Wrap it *outside* ``VecMonitor`` so logged episode returns stay the env's true returns.
+    """
+
+    def __init__(self, venv: VecEnv, reward_fn: RewardFn, capacity: int, device: str) -> None:
+        super().__init__(venv)
+        self.reward_fn, self.device = reward_fn, device
+        self.history = TransitionHistory(capacity, tuple(venv.observation_space.shape or ()), device)
+        self.last_reward_mean = float("nan")
+        self._last_obs: np.ndarray | None = None
+
+    def reset(self) -> Any:
+        obs = self.venv.reset()
+        self._last_obs = np.asarray(obs)
+        return obs
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, _env_rewards, dones, infos = self.venv.step_wait()
+        if self._last_obs is None:
+            raise RuntimeError("step() before reset()")
+        next_obs = np.array(obs, np.float32, copy=True)
+        for i in np.flatnonzero(dones):
+            next_obs[i] = infos[i]["terminal_observation"]
+        rewards = self.reward_fn(torch.as_tensor(self._last_obs, device=self.device),
+                                 torch.as_tensor(next_obs, device=self.device))
+        self.history.add(self._last_obs, next_obs)
+        self._last_obs = np.asarray(obs)
+        rewards_np = rewards.detach().cpu().numpy().astype(np.float32)
+        self.last_reward_mean = float(rewards_np.mean())
+        return obs, rewards_np, dones, infos
