@@ -134,6 +134,8 @@ class AdversarialTrainer:
             loss, stats = self.discriminator.loss(expert, agent)
             self.disc_optimizer.zero_grad(set_to_none=True)
             loss.backward()
+            if self.config.max_grad_norm is not None:
+                torch.nn.utils.clip_grad_norm_(self.discriminator.parameters(), self.config.max_grad_norm)
             self.disc_optimizer.step()
             for k, v in stats.items():
                 sums[k] += v

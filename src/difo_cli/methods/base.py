@@ -30,6 +30,9 @@ class AdversarialConfig(BaseModel):
         default=64, description="Expert rows per discriminator step (as many agent rows)."
     )
     n_disc_updates_per_round: Annotated[int, Field(ge=0)] = 8
+    max_grad_norm: Annotated[float, Field(gt=0)] | None = Field(
+        default=None, description="Clip the discriminator's gradient norm (none by default)."
+    )
 
 
 class Discriminator(nn.Module, ABC):

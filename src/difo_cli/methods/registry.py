@@ -8,10 +8,12 @@ from typing import Annotated, Any
 
 from pydantic import Field
 
-from difo_cli.methods import difo, gaifo
+from difo_cli.methods import difo, gaifo, waifo
 from difo_cli.methods.base import Discriminator, StateNormalizer
 
-MethodConfig = Annotated[difo.DifoConfig | gaifo.GaifoConfig, Field(discriminator="name")]
+MethodConfig = Annotated[
+    difo.DifoConfig | gaifo.GaifoConfig | waifo.WaifoConfig, Field(discriminator="name")
+]
 
 
 @dataclass(frozen=True)
@@ -33,5 +35,10 @@ METHODS: dict[str, MethodInfo] = {
         "gaifo", gaifo.GaifoConfig,
         "MLP discriminator on (s, s'), BCE, reward softplus(logit) (Torabi et al. 2018)",
         gaifo.build,
+    ),
+    "waifo": MethodInfo(
+        "waifo", waifo.WaifoConfig,
+        "Wasserstein critic on (s, s') with the smoothed-OT L2 regulariser, reward f (Xiao et al. 2019)",
+        waifo.build,
     ),
 }
