@@ -7,6 +7,7 @@ from typing import Annotated, NamedTuple
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from pydantic import BaseModel, ConfigDict, Field
 from torch import nn
 
@@ -51,6 +52,22 @@ class Discriminator(nn.Module, ABC):
     @abstractmethod
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         """(B,) policy reward; called under ``torch.no_grad`` in eval mode."""
+
+
+def bce_expert_vs_agent(logits: torch.Tensor, n_expert: int) -> tuple[torch.Tensor, dict[str, float]]:
+    """BCE of (B,) logits whose first ``n_expert`` rows are expert (label 1) and the rest agent
+    (label 0), with its accuracy stats (logit > 0 means 'expert')."""
+    labels = torch.zeros_like(logits)
+    labels[:n_expert] = 1.0
+    bce = F.binary_cross_entropy_with_logits(logits, labels)
+    with torch.no_grad():
+        correct = ((logits > 0) == labels.bool()).float()
+        stats = {
+            "disc/bce": bce.item(), "disc/accuracy": correct.mean().item(),
+            "disc/expert_accuracy": correct[:n_expert].mean().item(),
+            "disc/agent_accuracy": correct[n_expert:].mean().item(),
+        }
+    return bce, stats
 
 
 class StateNormalizer(nn.Module):

@@ -36,7 +36,13 @@ from pydantic import Field
 
 from difo_cli.diffusion.mlp_unet import ConditionalMLPUNet
 from difo_cli.diffusion.schedule import NoiseSchedule
-from difo_cli.methods.base import AdversarialConfig, Discriminator, StateNormalizer, TransitionBatch
+from difo_cli.methods.base import (
+    AdversarialConfig,
+    Discriminator,
+    StateNormalizer,
+    TransitionBatch,
+    bce_expert_vs_agent,
+)
 
 AGENT, EXPERT = 0, 1
 
@@ -104,17 +110,12 @@ class DifoDiscriminator(Discriminator):
         next_obs = torch.cat([expert.next_obs, agent.next_obs])
         loss_agent, loss_expert = self.denoising_losses(obs, next_obs, 0, self.config.n_timesteps)
         logits = self.config.logit_scale * (loss_agent - loss_expert)
-        labels = torch.cat([torch.ones(n_e), torch.zeros(len(agent.obs))]).to(logits.device)
-        bce = F.binary_cross_entropy_with_logits(logits, labels)
+        bce, bce_stats = bce_expert_vs_agent(logits, n_e)
         mse = loss_expert[:n_e].mean()
         total = self.config.mse_weight * mse + self.config.bce_weight * bce
         with torch.no_grad():
-            correct = (logits > 0) == labels.bool()
             stats = {
-                "disc/loss": total.item(), "disc/bce": bce.item(), "disc/mse": mse.item(),
-                "disc/accuracy": correct.float().mean().item(),
-                "disc/expert_accuracy": correct[:n_e].float().mean().item(),
-                "disc/agent_accuracy": correct[n_e:].float().mean().item(),
+                "disc/loss": total.item(), "disc/mse": mse.item(), **bce_stats,
                 "disc/loss_expert_label_on_expert": loss_expert[:n_e].mean().item(),
                 "disc/loss_agent_label_on_expert": loss_agent[:n_e].mean().item(),
                 "disc/loss_expert_label_on_agent": loss_expert[n_e:].mean().item(),

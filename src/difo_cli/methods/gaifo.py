@@ -20,7 +20,13 @@ import torch.nn.functional as F
 from pydantic import Field
 from torch import nn
 
-from difo_cli.methods.base import AdversarialConfig, Discriminator, StateNormalizer, TransitionBatch
+from difo_cli.methods.base import (
+    AdversarialConfig,
+    Discriminator,
+    StateNormalizer,
+    TransitionBatch,
+    bce_expert_vs_agent,
+)
 
 
 class GaifoConfig(AdversarialConfig):
@@ -52,17 +58,8 @@ class GaifoDiscriminator(Discriminator):
         n_e = len(expert.obs)
         logits = self.logits_expert_is_high(torch.cat([expert.obs, agent.obs]),
                                             torch.cat([expert.next_obs, agent.next_obs]))
-        labels = torch.cat([torch.ones(n_e), torch.zeros(len(agent.obs))]).to(logits.device)
-        bce = F.binary_cross_entropy_with_logits(logits, labels)
-        with torch.no_grad():
-            correct = (logits > 0) == labels.bool()
-            stats = {
-                "disc/loss": bce.item(), "disc/bce": bce.item(),
-                "disc/accuracy": correct.float().mean().item(),
-                "disc/expert_accuracy": correct[:n_e].float().mean().item(),
-                "disc/agent_accuracy": correct[n_e:].float().mean().item(),
-            }
-        return bce, stats
+        bce, stats = bce_expert_vs_agent(logits, n_e)
+        return bce, {"disc/loss": bce.item(), **stats}
 
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         return F.softplus(self.logits_expert_is_high(obs, next_obs))

@@ -8,11 +8,12 @@ from typing import Annotated, Any
 
 from pydantic import Field
 
-from difo_cli.methods import difo, gaifo, waifo
+from difo_cli.methods import airlfo, difo, gaifo, waifo
 from difo_cli.methods.base import Discriminator, StateNormalizer
 
 MethodConfig = Annotated[
-    difo.DifoConfig | gaifo.GaifoConfig | waifo.WaifoConfig, Field(discriminator="name")
+    difo.DifoConfig | gaifo.GaifoConfig | waifo.WaifoConfig | airlfo.AirlfoConfig,
+    Field(discriminator="name"),
 ]
 
 
@@ -40,5 +41,10 @@ METHODS: dict[str, MethodInfo] = {
         "waifo", waifo.WaifoConfig,
         "Wasserstein critic on (s, s') with the smoothed-OT L2 regulariser, reward f (Xiao et al. 2019)",
         waifo.build,
+    ),
+    "airlfo": MethodInfo(
+        "airlfo", airlfo.AirlfoConfig,
+        "shaped reward g(s) + γh(s') − h(s) as the logit, BCE, reward f (Fu et al. 2018, state-only)",
+        airlfo.build,
     ),
 }

@@ -1,0 +1,70 @@
+"""AIRLfO: Adversarial Inverse Reinforcement Learning (Fu et al., 2018) from observation.
+
+A shaped, state-only reward f(s, s') = g(s) + γ·h(s') − h(s) is the discriminator's logit,
+trained with binary cross-entropy (expert = 1, agent = 0); the policy's reward is f(s, s').
+
+AIRL's discriminator is D = exp(f) / (exp(f) + π(a|s)), i.e. logit f − log π(a|s), which needs
+the action. Expert rows have no actions in learning from observation (the authors' code reads
+them from the dataset, official notes §3.2 — action leakage), so the policy term is left out on
+*both* expert and agent rows and the logit is f alone. Its role in AIRL's reward,
+log D − log(1 − D) = f − log π, is an entropy bonus; SAC's maximum-entropy objective already adds
+it, so the reward handed to SAC is f. (With PPO, ``rl.ent_coef`` plays that part.)
+Unlike the authors' code, f really is shaped: their config replaced the shaped net by an
+unshaped one. ``gamma`` should equal ``rl.gamma``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import torch
+from pydantic import Field
+
+from difo_cli.methods.base import (
+    AdversarialConfig,
+    Discriminator,
+    StateNormalizer,
+    TransitionBatch,
+    bce_expert_vs_agent,
+)
+from difo_cli.methods.gaifo import mlp
+
+
+class AirlfoConfig(AdversarialConfig):
+    name: Literal["airlfo"] = "airlfo"
+    hidden: list[Annotated[int, Field(gt=0)]] = Field(default=[128] * 5, min_length=1)
+    potential_hidden: list[Annotated[int, Field(gt=0)]] = Field(default=[128, 128], min_length=1)
+    gamma: Annotated[float, Field(gt=0, le=1)] = 0.99
+
+
+class AirlfoDiscriminator(Discriminator):
+    def __init__(self, config: AirlfoConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
+        super().__init__()
+        self.gamma = config.gamma
+        self.normalizer = normalizer
+        self.g = mlp(obs_dim, list(config.hidden), 1)
+        self.h = mlp(obs_dim, list(config.potential_hidden), 1)
+
+    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        s, s_next = self.normalizer(obs), self.normalizer(next_obs)
+        return (self.g(s) + self.gamma * self.h(s_next) - self.h(s)).squeeze(-1)
+
+    def loss(
+        self, expert: TransitionBatch, agent: TransitionBatch
+    ) -> tuple[torch.Tensor, dict[str, float]]:
+        n_e = len(expert.obs)
+        logits = self.logits_expert_is_high(torch.cat([expert.obs, agent.obs]),
+                                            torch.cat([expert.next_obs, agent.next_obs]))
+        bce, stats = bce_expert_vs_agent(logits, n_e)
+        return bce, {"disc/loss": bce.item(), **stats}
+
+    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        return self.logits_expert_is_high(obs, next_obs)
+
+
+def build(
+    config: AirlfoConfig, obs_shape: tuple[int, ...], normalizer: StateNormalizer
+) -> AirlfoDiscriminator:
+    if len(obs_shape) != 1:
+        raise ValueError(f"AIRLfO's MLP reward needs vector states, got shape {obs_shape}")
+    return AirlfoDiscriminator(config, obs_shape[0], normalizer)
