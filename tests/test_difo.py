@@ -108,3 +108,17 @@ def test_normalizer_maps_expert_range_to_unit_box() -> None:
     out = norm(torch.tensor([[0.0, 5.0], [3.0, 6.0]]))
     torch.testing.assert_close(out[:, 0], torch.tensor([-1.0, 1.0]))
     assert torch.isfinite(out).all()
+
+
+def test_difo_uncond_denoises_the_joint_transition_without_a_state_condition() -> None:
+    from difo_cli.methods.difo_uncond import DifoUncondConfig, DifoUncondDiscriminator
+
+    d = DifoUncondDiscriminator(DifoUncondConfig(emb_dim=16, units=[32, 32]), 3, StateNormalizer((3,)))
+    obs, nxt = torch.randn(4, 3), torch.randn(4, 3)
+    x0, cond = d.diffusion_inputs(obs, nxt)
+    assert x0.shape == (4, 6) and cond is None and d.denoiser.condition_mlp is None
+    assert (d.config.bce_weight, d.config.mse_weight, d.config.logit_scale) == (1.0, 0.0, 1.0)
+    torch.manual_seed(0)
+    la, le = d.denoising_losses(obs, nxt, 250, 750)
+    torch.manual_seed(0)
+    torch.testing.assert_close(d.reward(obs, nxt), F.softplus(la - le))

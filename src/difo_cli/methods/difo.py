@@ -61,7 +61,10 @@ class DifoConfig(AdversarialConfig):
 
 
 class DifoDiscriminator(Discriminator):
-    def __init__(self, config: DifoConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
+    def __init__(
+        self, config: DifoConfig, obs_dim: int, normalizer: StateNormalizer,
+        x_dim: int | None = None, cond_dim: int | None = None,
+    ) -> None:
         super().__init__()
         lo, hi = config.reward_t_range
         if not 0 <= lo < hi <= config.n_timesteps:
@@ -72,24 +75,31 @@ class DifoDiscriminator(Discriminator):
         self.normalizer = normalizer
         self.schedule = NoiseSchedule(config.n_timesteps)
         self.denoiser = ConditionalMLPUNet(
-            x_dim=obs_dim, cond_dim=obs_dim, emb_dim=config.emb_dim, units=tuple(config.units)
+            x_dim=obs_dim if x_dim is None else x_dim, cond_dim=obs_dim if cond_dim is None else cond_dim,
+            emb_dim=config.emb_dim, units=tuple(config.units),
         )
+
+    def diffusion_inputs(
+        self, obs: torch.Tensor, next_obs: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """What is denoised (x0) and what conditions it: s' given s."""
+        return self.normalizer(next_obs), self.normalizer(obs)
 
     def denoising_losses(
         self, obs: torch.Tensor, next_obs: torch.Tensor, t_low: int, t_high: int
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Per-transition (L^A, L^E), each (B,), from one denoiser call on 2B rows."""
-        s, x0 = self.normalizer(obs), self.normalizer(next_obs)
-        b = len(s)
+        x0, s = self.diffusion_inputs(obs, next_obs)
+        b = len(x0)
         if self.config.paired_noise:
-            t = self.schedule.sample_timesteps(b, t_low, t_high, s.device).repeat(2)
+            t = self.schedule.sample_timesteps(b, t_low, t_high, x0.device).repeat(2)
             noise = torch.randn_like(x0).repeat(2, 1)
         else:
-            t = self.schedule.sample_timesteps(2 * b, t_low, t_high, s.device)
-            noise = torch.randn(2 * b, *x0.shape[1:], device=s.device)
+            t = self.schedule.sample_timesteps(2 * b, t_low, t_high, x0.device)
+            noise = torch.randn(2 * b, *x0.shape[1:], device=x0.device)
         x_t = self.schedule.add_noise(x0.repeat(2, 1), noise, t)
-        labels = torch.cat([torch.full((b,), AGENT), torch.full((b,), EXPERT)]).to(s.device)
-        eps_hat = self.denoiser(x_t, t, labels, s.repeat(2, 1))
+        labels = torch.cat([torch.full((b,), AGENT), torch.full((b,), EXPERT)]).to(x0.device)
+        eps_hat = self.denoiser(x_t, t, labels, None if s is None else s.repeat(2, 1))
         losses = (eps_hat - noise).pow(2).mean(dim=-1)
         return losses[:b], losses[b:]
 

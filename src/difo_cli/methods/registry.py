@@ -8,11 +8,12 @@ from typing import Annotated, Any
 
 from pydantic import Field
 
-from difo_cli.methods import airlfo, difo, gaifo, waifo
+from difo_cli.methods import airlfo, difo, difo_uncond, gaifo, waifo
 from difo_cli.methods.base import Discriminator, StateNormalizer
 
 MethodConfig = Annotated[
-    difo.DifoConfig | gaifo.GaifoConfig | waifo.WaifoConfig | airlfo.AirlfoConfig,
+    difo.DifoConfig | difo_uncond.DifoUncondConfig | gaifo.GaifoConfig | waifo.WaifoConfig
+    | airlfo.AirlfoConfig,
     Field(discriminator="name"),
 ]
 
@@ -31,6 +32,11 @@ METHODS: dict[str, MethodInfo] = {
         "difo", difo.DifoConfig,
         "conditional diffusion discriminator, reward softplus(λσ(L_A − L_E)) (NeurIPS 2024)",
         difo.build,
+    ),
+    "difo-uncond": MethodInfo(
+        "difo-uncond", difo_uncond.DifoUncondConfig,
+        "DIFO ablation: diffusion over the joint (s, s'), label-conditioned only, BCE only",
+        difo_uncond.build,
     ),
     "gaifo": MethodInfo(
         "gaifo", gaifo.GaifoConfig,
