@@ -20,14 +20,7 @@ from typing import Annotated, Literal
 import torch
 from pydantic import Field
 
-from difo_cli.methods.base import (
-    AdversarialConfig,
-    Discriminator,
-    StateNormalizer,
-    TransitionBatch,
-    bce_expert_vs_agent,
-)
-from difo_cli.methods.gaifo import mlp
+from difo_cli.methods.base import AdversarialConfig, BCEDiscriminator, StateNormalizer, mlp
 
 
 class AirlfoConfig(AdversarialConfig):
@@ -37,7 +30,7 @@ class AirlfoConfig(AdversarialConfig):
     gamma: Annotated[float, Field(gt=0, le=1)] = 0.99
 
 
-class AirlfoDiscriminator(Discriminator):
+class AirlfoDiscriminator(BCEDiscriminator):
     def __init__(self, config: AirlfoConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
         super().__init__()
         self.gamma = config.gamma
@@ -49,22 +42,5 @@ class AirlfoDiscriminator(Discriminator):
         s, s_next = self.normalizer(obs), self.normalizer(next_obs)
         return (self.g(s) + self.gamma * self.h(s_next) - self.h(s)).squeeze(-1)
 
-    def loss(
-        self, expert: TransitionBatch, agent: TransitionBatch
-    ) -> tuple[torch.Tensor, dict[str, float]]:
-        n_e = len(expert.obs)
-        logits = self.logits_expert_is_high(torch.cat([expert.obs, agent.obs]),
-                                            torch.cat([expert.next_obs, agent.next_obs]))
-        bce, stats = bce_expert_vs_agent(logits, n_e)
-        return bce, {"disc/loss": bce.item(), **stats}
-
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         return self.logits_expert_is_high(obs, next_obs)
-
-
-def build(
-    config: AirlfoConfig, obs_shape: tuple[int, ...], normalizer: StateNormalizer
-) -> AirlfoDiscriminator:
-    if len(obs_shape) != 1:
-        raise ValueError(f"AIRLfO's MLP reward needs vector states, got shape {obs_shape}")
-    return AirlfoDiscriminator(config, obs_shape[0], normalizer)

@@ -70,6 +70,28 @@ def bce_expert_vs_agent(logits: torch.Tensor, n_expert: int) -> tuple[torch.Tens
     return bce, stats
 
 
+class BCEDiscriminator(Discriminator):
+    """A discriminator trained by BCE on its logits alone (GAIfO, AIRLfO): only the logit and
+    the reward are method-specific."""
+
+    def loss(
+        self, expert: TransitionBatch, agent: TransitionBatch
+    ) -> tuple[torch.Tensor, dict[str, float]]:
+        logits = self.logits_expert_is_high(torch.cat([expert.obs, agent.obs]),
+                                            torch.cat([expert.next_obs, agent.next_obs]))
+        bce, stats = bce_expert_vs_agent(logits, len(expert.obs))
+        return bce, {"disc/loss": bce.item(), **stats}
+
+
+def mlp(in_dim: int, hidden: list[int], out_dim: int) -> nn.Sequential:
+    """Linear layers with ReLU between them."""
+    layers: list[nn.Module] = []
+    for width in hidden:
+        layers += [nn.Linear(in_dim, width), nn.ReLU()]
+        in_dim = width
+    return nn.Sequential(*layers, nn.Linear(in_dim, out_dim))
+
+
 class StateNormalizer(nn.Module):
     """Maps each state feature's expert range to [−1, 1]; fixed once built.
 

@@ -135,9 +135,3 @@ class DifoDiscriminator(Discriminator):
 
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         return F.softplus(self.logits_expert_is_high(obs, next_obs))
-
-
-def build(config: DifoConfig, obs_shape: tuple[int, ...], normalizer: StateNormalizer) -> DifoDiscriminator:
-    if len(obs_shape) != 1:
-        raise ValueError(f"DIFO's MLP denoiser needs vector states, got shape {obs_shape}")
-    return DifoDiscriminator(config, obs_shape[0], normalizer)

@@ -38,11 +38,3 @@ class DifoUncondDiscriminator(DifoDiscriminator):
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
         """The joint (s, s') is denoised; nothing conditions it but the label."""
         return torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=-1), None
-
-
-def build(
-    config: DifoUncondConfig, obs_shape: tuple[int, ...], normalizer: StateNormalizer
-) -> DifoUncondDiscriminator:
-    if len(obs_shape) != 1:
-        raise ValueError(f"DIFO-Uncond's MLP denoiser needs vector states, got shape {obs_shape}")
-    return DifoUncondDiscriminator(config, obs_shape[0], normalizer)

@@ -18,15 +18,8 @@ from typing import Annotated, Literal
 import torch
 import torch.nn.functional as F
 from pydantic import Field
-from torch import nn
 
-from difo_cli.methods.base import (
-    AdversarialConfig,
-    Discriminator,
-    StateNormalizer,
-    TransitionBatch,
-    bce_expert_vs_agent,
-)
+from difo_cli.methods.base import AdversarialConfig, BCEDiscriminator, StateNormalizer, mlp
 
 
 class GaifoConfig(AdversarialConfig):
@@ -34,15 +27,7 @@ class GaifoConfig(AdversarialConfig):
     hidden: list[Annotated[int, Field(gt=0)]] = Field(default=[128] * 5, min_length=1)
 
 
-def mlp(in_dim: int, hidden: list[int], out_dim: int) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for width in hidden:
-        layers += [nn.Linear(in_dim, width), nn.ReLU()]
-        in_dim = width
-    return nn.Sequential(*layers, nn.Linear(in_dim, out_dim))
-
-
-class GaifoDiscriminator(Discriminator):
+class GaifoDiscriminator(BCEDiscriminator):
     def __init__(self, config: GaifoConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
         super().__init__()
         self.normalizer = normalizer
@@ -52,20 +37,5 @@ class GaifoDiscriminator(Discriminator):
         x = torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=-1)
         return self.net(x).squeeze(-1)
 
-    def loss(
-        self, expert: TransitionBatch, agent: TransitionBatch
-    ) -> tuple[torch.Tensor, dict[str, float]]:
-        n_e = len(expert.obs)
-        logits = self.logits_expert_is_high(torch.cat([expert.obs, agent.obs]),
-                                            torch.cat([expert.next_obs, agent.next_obs]))
-        bce, stats = bce_expert_vs_agent(logits, n_e)
-        return bce, {"disc/loss": bce.item(), **stats}
-
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         return F.softplus(self.logits_expert_is_high(obs, next_obs))
-
-
-def build(config: GaifoConfig, obs_shape: tuple[int, ...], normalizer: StateNormalizer) -> GaifoDiscriminator:
-    if len(obs_shape) != 1:
-        raise ValueError(f"GAIfO's MLP discriminator needs vector states, got shape {obs_shape}")
-    return GaifoDiscriminator(config, obs_shape[0], normalizer)

@@ -23,34 +23,40 @@ class MethodInfo:
     name: str
     config_cls: type[Any]
     description: str
-    build: Callable[[Any, tuple[int, ...], StateNormalizer], Discriminator]
+    discriminator_cls: Callable[[Any, int, StateNormalizer], Discriminator]
     uses_expert_actions: bool = False
+
+    def build(self, config: Any, obs_shape: tuple[int, ...], normalizer: StateNormalizer) -> Discriminator:
+        """The method's discriminator for states of ``obs_shape``, normalised by ``normalizer``."""
+        if len(obs_shape) != 1:
+            raise ValueError(f"{self.name}'s networks need vector states, got shape {obs_shape}")
+        return self.discriminator_cls(config, obs_shape[0], normalizer)
 
 
 METHODS: dict[str, MethodInfo] = {
     "difo": MethodInfo(
         "difo", difo.DifoConfig,
         "conditional diffusion discriminator, reward softplus(λσ(L_A − L_E)) (NeurIPS 2024)",
-        difo.build,
+        difo.DifoDiscriminator,
     ),
     "difo-uncond": MethodInfo(
         "difo-uncond", difo_uncond.DifoUncondConfig,
         "DIFO ablation: diffusion over the joint (s, s'), label-conditioned only, BCE only",
-        difo_uncond.build,
+        difo_uncond.DifoUncondDiscriminator,
     ),
     "gaifo": MethodInfo(
         "gaifo", gaifo.GaifoConfig,
         "MLP discriminator on (s, s'), BCE, reward softplus(logit) (Torabi et al. 2018)",
-        gaifo.build,
+        gaifo.GaifoDiscriminator,
     ),
     "waifo": MethodInfo(
         "waifo", waifo.WaifoConfig,
         "Wasserstein critic on (s, s') with the smoothed-OT L2 regulariser, reward f (Xiao et al. 2019)",
-        waifo.build,
+        waifo.WaifoCritic,
     ),
     "airlfo": MethodInfo(
         "airlfo", airlfo.AirlfoConfig,
         "shaped reward g(s) + γh(s') − h(s) as the logit, BCE, reward f (Fu et al. 2018, state-only)",
-        airlfo.build,
+        airlfo.AirlfoDiscriminator,
     ),
 }

@@ -21,8 +21,7 @@ from typing import Annotated, Literal
 import torch
 from pydantic import Field
 
-from difo_cli.methods.base import AdversarialConfig, Discriminator, StateNormalizer, TransitionBatch
-from difo_cli.methods.gaifo import mlp
+from difo_cli.methods.base import AdversarialConfig, Discriminator, StateNormalizer, TransitionBatch, mlp
 
 
 class WaifoConfig(AdversarialConfig):
@@ -61,9 +60,3 @@ class WaifoCritic(Discriminator):
 
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         return self.logits_expert_is_high(obs, next_obs)
-
-
-def build(config: WaifoConfig, obs_shape: tuple[int, ...], normalizer: StateNormalizer) -> WaifoCritic:
-    if len(obs_shape) != 1:
-        raise ValueError(f"WAIfO's MLP critic needs vector states, got shape {obs_shape}")
-    return WaifoCritic(config, obs_shape[0], normalizer)
