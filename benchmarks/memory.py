@@ -33,7 +33,7 @@ def main() -> None:
     disc = METHODS[recipe.method.name].build(recipe.method, demos.obs_shape,
                                              StateNormalizer.from_pairs(demos.obs_pairs()))
     trainer = AdversarialTrainer(recipe, task, demos, disc, 0, resolve_device(recipe.device))
-    buf = trainer.buffer
+    buf = trainer.agent.replay_buffer  # type: ignore[union-attr]
     arrays = [buf.observations, buf.next_observations, buf.actions, buf.rewards, buf.dones,
               buf.timeouts]
     for a in arrays:

@@ -29,7 +29,7 @@ WHERE = {  # label: (file suffix, function)
     "discriminator steps": ("methods/adversarial.py", "train_discriminator"),
     "SAC gradient steps (incl. relabelling)": ("sac/sac.py", "train"),
     "  of which reward relabelling": ("rl/relabel.py", "_get_samples"),
-    "env steps + policy inference": ("common/off_policy_algorithm.py", "collect_rollouts"),
+    "rollouts (env steps, policy, callback)": ("common/off_policy_algorithm.py", "collect_rollouts"),
     "final 1-episode evaluation": ("rl/evaluation.py", "evaluate"),
 }
 
@@ -84,10 +84,15 @@ def main() -> None:
     assert stats is not None
     total = stats.total_tt  # type: ignore[attr-defined]
     print(f"where DIFO's time goes (profiled run, {total:.1f} s):")
-    for label, (suffix, func) in WHERE.items():
-        cum = sum(v[3] for k, v in stats.stats.items()  # type: ignore[attr-defined]
-                  if k[0].endswith(suffix) and k[2] == func)
-        print(f"  {label:42s} {cum:7.1f} s  ({cum / total:5.1%})")
+    cum = {label: sum(v[3] for k, v in stats.stats.items()  # type: ignore[attr-defined]
+                      if k[0].endswith(suffix) and k[2] == func)
+           for label, (suffix, func) in WHERE.items()}
+    # SB3 runs the discriminator steps inside collect_rollouts (the end-of-rollout callback).
+    cum["  env steps + policy inference"] = (cum["rollouts (env steps, policy, callback)"]
+                                             - cum["discriminator steps"])
+    del cum["rollouts (env steps, policy, callback)"]
+    for label, seconds in cum.items():
+        print(f"  {label:42s} {seconds:7.1f} s  ({seconds / total:5.1%})")
 
 
 if __name__ == "__main__":
