@@ -21,7 +21,7 @@ rl:
   n_envs: 8
   train_freq: 8
   gradient_steps: 8
-budget: {env_steps: 48000}
+budget: {env_steps: 64000}
 eval: {every: 4000, episodes: 400}
 log_every: 2000
 seeds: [0, 1, 2]
