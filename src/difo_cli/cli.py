@@ -170,11 +170,12 @@ def train(
         _print_results(results, "final evaluation")
 
 
-def _fmt(values: list[float]) -> str:
+def _fmt(values: list[float], percent: bool = False) -> str:
     arr = np.asarray(values, dtype=float)
     if np.isnan(arr).all():
         return "–"
-    return f"{np.nanmean(arr):.3f} ± {np.nanstd(arr):.3f}"
+    mean, std = np.nanmean(arr), np.nanstd(arr)
+    return f"{mean:.1%} ± {std:.1%}" if percent else f"{mean:.3f} ± {std:.3f}"
 
 
 def _print_results(results: Sequence[tuple[object, RunDir, EvalResult]], title: str) -> None:
@@ -186,7 +187,7 @@ def _print_results(results: Sequence[tuple[object, RunDir, EvalResult]], title: 
     if len(results) > 1:
         table.add_section()
         table.add_row("mean ± std", _fmt([r.return_mean for *_, r in results]),
-                      _fmt([r.success_rate for *_, r in results]), "", f"{len(results)} seeds")
+                      _fmt([r.success_rate for *_, r in results], percent=True), "", f"{len(results)} seeds")
     console.print(table)
 
 
