@@ -40,3 +40,33 @@ def test_add_noise_endpoints() -> None:
 def test_sample_timesteps_range() -> None:
     t = NoiseSchedule(1000).sample_timesteps(10_000, 250, 750, torch.device("cpu"))
     assert t.min() >= 250 and t.max() < 750 and t.dtype == torch.long
+
+
+@pytest.mark.parametrize("n_steps", [None, 50])
+def test_ancestral_step_matches_diffusers(n_steps: int | None) -> None:
+    diffusers = pytest.importorskip("diffusers")
+    ref = diffusers.DDPMScheduler(num_train_timesteps=1000, beta_schedule="squaredcos_cap_v2")
+    ref.set_timesteps(n_steps or 1000)
+    ours = NoiseSchedule(1000)
+    steps = ours.timesteps(n_steps)
+    assert steps == ref.timesteps.tolist()
+    torch.manual_seed(0)
+    x, eps = torch.randn(4, 3) * 2, torch.randn(4, 3)
+    for t, prev in [(steps[0], steps[1]), (steps[len(steps) // 2], steps[len(steps) // 2 + 1]),
+                    (steps[-1], -1)]:
+        gen = torch.Generator().manual_seed(1)
+        expected = ref.step(eps, t, x, generator=gen).prev_sample
+        noise = torch.randn(4, 3, generator=torch.Generator().manual_seed(1))
+        torch.testing.assert_close(ours.step(eps, t, prev, x, noise), expected, rtol=1e-4, atol=1e-5)
+
+
+def test_sampling_recovers_a_known_point() -> None:
+    s = NoiseSchedule(1000)
+    target = torch.tensor([0.3, -0.5])
+
+    def oracle(x_t: torch.Tensor, t: torch.Tensor) -> torch.Tensor:  # the exact ε for x0 = target
+        a = s.sqrt_alphas_cumprod[t][:, None]
+        return (x_t - a * target) / s.sqrt_one_minus_alphas_cumprod[t][:, None]
+
+    out = s.sample(oracle, (16, 2), torch.device("cpu"), n_steps=100)
+    torch.testing.assert_close(out, target.expand(16, 2), atol=1e-3, rtol=0)

@@ -213,5 +213,29 @@ def eval_(
         _print_results(results, f"evaluation of '{checkpoint}' checkpoints")
 
 
+@app.command()
+def generate(
+    run_dir: Annotated[Path, typer.Argument(help="A DIFO run directory.")],
+    checkpoint: Annotated[str, typer.Option(help="best or last.")] = "best",
+    trajectories: Annotated[int, typer.Option(help="Trajectories to generate (vector tasks).")] = 4,
+    length: Annotated[int | None, typer.Option(help="Steps per trajectory (default: horizon).")] = None,
+    denoising_steps: Annotated[int | None, typer.Option(
+        help="Strided DDPM with this many steps (default: all 1000).")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the sampler.")] = 0,
+    datasets: DatasetsOpt = Path("datasets"),
+) -> None:
+    """Sample next states from a DIFO run's diffusion model; save arrays and a figure."""
+    with _user_errors():
+        from difo_cli.experiment import generate_from_run
+        from difo_cli.plots import plot_generated
+        from difo_cli.runs import RunDir
+
+        out = generate_from_run(RunDir.open(run_dir), checkpoint, datasets, trajectories, length,
+                                denoising_steps, seed)
+        png = out.with_suffix(".png")
+        plot_generated(out, png)
+        console.print(f"generated states → {out}\nfigure → {png}")
+
+
 if __name__ == "__main__":
     app()

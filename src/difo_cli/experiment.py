@@ -126,3 +126,39 @@ def ensure_demos(recipe: Recipe, datasets_root: Path, command: str) -> None:
         raise DataError(f"demos '{recipe.demos.dataset}' not found and --collect only makes the "
                         f"task's default set '{task.dataset_id}'; fix demos.dataset")
     collect_demos(task.name, None, 0, False, datasets_root, command)
+
+
+def generate_from_run(
+    run: RunDir, checkpoint: str, datasets_root: Path, n_trajectories: int, length: int | None,
+    n_steps: int | None, seed: int,
+) -> Path:
+    """Sample from a DIFO run's diffusion model; writes ``generated/<checkpoint>.npz``."""
+    from difo_cli import generation
+    from difo_cli.methods.difo import DifoDiscriminator
+
+    recipe = run.recipe()
+    weights = run.checkpoint_dir(checkpoint) / "discriminator.pt"
+    if not weights.is_file():
+        raise RunError(f"{run.path}: no checkpoint '{checkpoint}' ({weights} missing)")
+    if recipe.method.name != "difo":
+        raise RunError(f"{run.path}: method '{recipe.method.name}' has no conditional model of "
+                       "s' given s; `difo generate` needs a DIFO run")
+    task, demos = load_task_demos(recipe, datasets_root)
+    device = resolve_device(recipe.device)
+    model = METHODS["difo"].build(recipe.method, demos.obs_shape, StateNormalizer(demos.obs_shape))
+    if not isinstance(model, DifoDiscriminator):
+        raise TypeError("the difo method must build a DifoDiscriminator")
+    model.load_state_dict(torch.load(weights, map_location=device, weights_only=True))
+    model.to(device).eval()
+    seed_everything(seed)
+    out = run.path / "generated" / f"{checkpoint}.npz"
+    if task.obs_dim == 1:
+        pairs = demos.obs_pairs()
+        s = pairs.obs[: min(len(pairs.obs), 2000)]
+        generation.save(out, expert_s=pairs.obs, expert_next=pairs.next_obs, pairs_s=s,
+                        pairs_next=generation.one_step_pairs(model, s, n_steps, device))
+    else:
+        expert, generated = generation.rollouts(model, demos, n_trajectories, length or task.horizon,
+                                                n_steps, device)
+        generation.save(out, expert=expert, generated=generated, walls=generation.maze_walls(task))
+    return out

@@ -122,3 +122,6 @@ class StateNormalizer(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return (x - self.center) / self.half_range
+
+    def inverse(self, z: torch.Tensor) -> torch.Tensor:
+        return z * self.half_range + self.center

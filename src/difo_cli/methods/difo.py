@@ -135,3 +135,16 @@ class DifoDiscriminator(Discriminator):
 
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         return F.softplus(self.logits_expert_is_high(obs, next_obs))
+
+    @torch.no_grad()
+    def sample_next_obs(self, obs: torch.Tensor, n_steps: int | None = None) -> torch.Tensor:
+        """ŝ' ~ p_φ(s' | s, c_E) by DDPM ancestral sampling (all T steps, or ``n_steps`` strided).
+
+        Predicted x_0 is clipped to [−1, 1] in normalised units (diffusers' default), i.e. to
+        the expert range of every feature.
+        """
+        cond = self.normalizer(obs)
+        labels = torch.full((len(obs),), EXPERT, device=obs.device)
+        z = self.schedule.sample(lambda x_t, t: self.denoiser(x_t, t, labels, cond),
+                                 tuple(cond.shape), obs.device, n_steps)
+        return self.normalizer.inverse(z)

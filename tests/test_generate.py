@@ -1,0 +1,57 @@
+"""`difo generate`: DDPM sampling from a trained DIFO run, arrays and a figure."""
+
+from pathlib import Path
+
+import numpy as np
+import torch
+from typer.testing import CliRunner
+
+from difo_cli.cli import app
+from difo_cli.plots import plot_generated
+
+ROOT = Path(__file__).resolve().parents[1]
+runner = CliRunner()
+
+
+def train_smoke(name: str, datasets: Path, runs: Path, *extra: str) -> Path:
+    result = runner.invoke(app, ["train", str(ROOT / "recipes" / "smoke" / f"{name}.yaml"),
+                                 "--datasets", str(datasets), "--runs", str(runs), *extra])
+    assert result.exit_code == 0, result.output
+    (run,) = (runs / f"smoke-{name}").iterdir()
+    return run
+
+
+def test_sine_generation_stays_in_the_state_space(datasets_root: Path, tmp_path: Path) -> None:
+    run = train_smoke("sine-difo", datasets_root, tmp_path)
+    result = runner.invoke(app, ["generate", str(run), "--denoising-steps", "20",
+                                 "--datasets", str(datasets_root)])
+    assert result.exit_code == 0, result.output
+    with np.load(run / "generated" / "best.npz", allow_pickle=False) as z:
+        s, s_next = z["pairs_s"], z["pairs_next"]
+    assert s.shape == s_next.shape == (2000, 1)
+    assert s_next.min() >= -1e-5 and s_next.max() <= 1 + 1e-5  # inside the observation bounds
+    assert plot_generated(run / "generated" / "best.npz", tmp_path / "f.png") == [
+        "expert (s, s')", "generated (s, ŝ')"]
+    assert (run / "generated" / "best.png").stat().st_size > 1000
+
+
+def test_pointmaze_trajectories_from_expert_starts(datasets_root: Path, tmp_path: Path) -> None:
+    run = train_smoke("pointmaze-difo", datasets_root, tmp_path)
+    result = runner.invoke(app, ["generate", str(run), "--length", "3", "--trajectories", "2",
+                                 "--denoising-steps", "10", "--datasets", str(datasets_root)])
+    assert result.exit_code == 0, result.output
+    with np.load(run / "generated" / "best.npz", allow_pickle=False) as z:
+        expert, generated, walls = z["expert"], z["generated"], z["walls"]
+    assert expert.shape == generated.shape == (2, 4, 8)
+    np.testing.assert_allclose(generated[:, 0], expert[:, 0])  # starts at the expert's s_0
+    assert len(walls) > 0
+    state = torch.load(run / "checkpoints" / "best" / "discriminator.pt", weights_only=True)
+    lo = (state["normalizer.center"] - state["normalizer.half_range"]).numpy()
+    hi = (state["normalizer.center"] + state["normalizer.half_range"]).numpy()
+    assert (generated >= lo - 1e-4).all() and (generated <= hi + 1e-4).all()  # the expert range
+
+
+def test_generate_needs_a_difo_run(datasets_root: Path, tmp_path: Path) -> None:
+    run = train_smoke("sine-gaifo", datasets_root, tmp_path)
+    result = runner.invoke(app, ["generate", str(run), "--datasets", str(datasets_root)])
+    assert result.exit_code == 2 and "needs a DIFO run" in " ".join(result.output.split())
