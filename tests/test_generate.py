@@ -55,3 +55,39 @@ def test_generate_needs_a_difo_run(datasets_root: Path, tmp_path: Path) -> None:
     run = train_smoke("sine-gaifo", datasets_root, tmp_path)
     result = runner.invoke(app, ["generate", str(run), "--datasets", str(datasets_root)])
     assert result.exit_code == 2 and "needs a DIFO run" in " ".join(result.output.split())
+
+
+def test_plot_reward_panels_for_difo_and_gaifo(datasets_root: Path, tmp_path: Path) -> None:
+    difo = train_smoke("sine-difo", datasets_root, tmp_path / "a")
+    gaifo = train_smoke("sine-gaifo", datasets_root, tmp_path / "b")
+    out = tmp_path / "fig6.png"
+    result = runner.invoke(app, ["plot-reward", str(difo), str(gaifo), "--out", str(out), "--grid", "16",
+                                 "--samples", "1", "--denoising-steps", "20",
+                                 "--datasets", str(datasets_root)])
+    assert result.exit_code == 0, result.output
+    text = " ".join(result.output.split())
+    assert "expert (s, s'); generated (s, ŝ'); difo:" in text and "; gaifo:" in text
+    assert out.stat().st_size > 1000
+    with np.load(gaifo / "reward" / "best.npz", allow_pickle=False) as z:
+        assert z["reward"].shape == (16, 16) and (z["reward"] > 0).all()  # softplus > 0
+        assert "pairs_s" not in z.files  # GAIfO has no generative model
+
+
+def test_plot_reward_refuses_vector_tasks(datasets_root: Path, tmp_path: Path) -> None:
+    run = train_smoke("pointmaze-difo", datasets_root, tmp_path)
+    result = runner.invoke(app, ["plot-reward", str(run), "--datasets", str(datasets_root)])
+    assert result.exit_code == 2 and "1-D tasks" in " ".join(result.output.split())
+
+
+def test_reward_stability_table(datasets_root: Path, tmp_path: Path) -> None:
+    from difo_cli.experiment import reward_stability
+    from difo_cli.runs import RunDir
+
+    run = train_smoke("sine-difo", datasets_root, tmp_path)
+    result = runner.invoke(app, ["reward-stability", str(run), "--repeats", "20", "--transitions", "64",
+                                 "--samples", "1", "--samples", "10", "--datasets", str(datasets_root)])
+    assert result.exit_code == 0, result.output
+    assert "paired noise" in result.output and "independent noise" in result.output
+    rows = reward_stability(RunDir(run), "best", datasets_root, [1, 10], 20, 64, 0)
+    (_, paired_1, indep_1), (_, paired_10, indep_10) = rows
+    assert indep_10 < indep_1 and paired_10 < paired_1  # more samples, steadier reward

@@ -237,5 +237,54 @@ def generate(
         console.print(f"generated states → {out}\nfigure → {png}")
 
 
+@app.command(name="plot-reward")
+def plot_reward(
+    run_dirs: Annotated[list[Path], typer.Argument(help="Runs on a 1-D task (DIFO, GAIfO, ...).")],
+    out: Annotated[Path, typer.Option(help="Figure to write.")] = Path("reward.png"),
+    checkpoint: Annotated[str, typer.Option(help="best or last.")] = "best",
+    grid: Annotated[int, typer.Option(help="Grid points per axis.")] = 200,
+    samples: Annotated[int, typer.Option(help="Reward draws averaged per grid point.")] = 8,
+    seed: Annotated[int, typer.Option(help="Seed of the reward's noise draws.")] = 0,
+    denoising_steps: Annotated[int | None, typer.Option(
+        help="Strided DDPM steps for DIFO's generated pairs (default: all 1000).")] = None,
+    datasets: DatasetsOpt = Path("datasets"),
+) -> None:
+    """Fig. 6: expert pairs, generated pairs and each run's learned reward over (s, s')."""
+    with _user_errors():
+        from difo_cli.experiment import reward_landscape
+        from difo_cli.plots import plot_reward as draw
+        from difo_cli.runs import RunDir
+
+        files = [reward_landscape(RunDir.open(p), checkpoint, datasets, grid, samples, seed,
+                                  denoising_steps) for p in run_dirs]
+        titles = draw(files, out)
+        console.print(f"figure → {out} (panels: {'; '.join(titles)})")
+
+
+@app.command(name="reward-stability")
+def reward_stability(
+    run_dir: Annotated[Path, typer.Argument(help="A DIFO run directory.")],
+    samples: Annotated[list[int] | None, typer.Option(
+        "--samples", help="Numbers of denoising samples n (repeat the option).")] = None,
+    repeats: Annotated[int, typer.Option(help="Reward computations per transition.")] = 500,
+    transitions: Annotated[int, typer.Option(help="Expert transitions averaged over.")] = 4096,
+    checkpoint: Annotated[str, typer.Option(help="best or last.")] = "best",
+    seed: Annotated[int, typer.Option(help="Seed of the noise draws.")] = 0,
+    datasets: DatasetsOpt = Path("datasets"),
+) -> None:
+    """Appendix table: std/mean of the reward over repeated computations, for n = 1, 2, 5, 10."""
+    with _user_errors():
+        from difo_cli.experiment import reward_stability as measure
+        from difo_cli.runs import RunDir
+
+        rows = measure(RunDir.open(run_dir), checkpoint, datasets, samples or [1, 2, 5, 10],
+                       repeats, transitions, seed)
+        table = Table("n", "std / mean, paired noise", "std / mean, independent noise",
+                      title=f"reward over {repeats} computations, mean over {transitions} transitions")
+        for n, paired, independent in rows:
+            table.add_row(str(n), f"{paired:.4f}", f"{independent:.4f}")
+        console.print(table)
+
+
 if __name__ == "__main__":
     app()

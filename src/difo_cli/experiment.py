@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 
@@ -13,7 +14,7 @@ from difo_cli.envs.collect import CollectResult, collect
 from difo_cli.envs.registry import TaskSpec, get_task, make_env
 from difo_cli.errors import DataError, RunError
 from difo_cli.methods.adversarial import AdversarialTrainer, ProgressFn
-from difo_cli.methods.base import StateNormalizer
+from difo_cli.methods.base import Discriminator, StateNormalizer
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 from difo_cli.rl.agents import SACConfig, build_agent, make_vec_env
@@ -136,20 +137,14 @@ def generate_from_run(
     from difo_cli import generation
     from difo_cli.methods.difo import DifoDiscriminator
 
-    recipe = run.recipe()
-    weights = run.checkpoint_dir(checkpoint) / "discriminator.pt"
-    if not weights.is_file():
-        raise RunError(f"{run.path}: no checkpoint '{checkpoint}' ({weights} missing)")
-    if recipe.method.name != "difo":
-        raise RunError(f"{run.path}: method '{recipe.method.name}' has no conditional model of "
+    method = run.recipe().method.name
+    if method != "difo":
+        raise RunError(f"{run.path}: method '{method}' has no conditional model of "
                        "s' given s; `difo generate` needs a DIFO run")
-    task, demos = load_task_demos(recipe, datasets_root)
-    device = resolve_device(recipe.device)
-    model = METHODS["difo"].build(recipe.method, demos.obs_shape, StateNormalizer(demos.obs_shape))
+    task, demos, model = load_discriminator(run, checkpoint, datasets_root)
     if not isinstance(model, DifoDiscriminator):
         raise TypeError("the difo method must build a DifoDiscriminator")
-    model.load_state_dict(torch.load(weights, map_location=device, weights_only=True))
-    model.to(device).eval()
+    device = str(next(model.parameters()).device)
     seed_everything(seed)
     out = run.path / "generated" / f"{checkpoint}.npz"
     if task.obs_dim == 1:
@@ -162,3 +157,88 @@ def generate_from_run(
                                                 n_steps, device)
         generation.save(out, expert=expert, generated=generated, walls=generation.maze_walls(task))
     return out
+
+
+
+def load_discriminator(
+    run: RunDir, checkpoint: str, datasets_root: Path, overrides: dict[str, object] | None = None
+) -> tuple[TaskSpec, DemoSet, Discriminator]:
+    """A run's task, state-only demos and trained discriminator (eval mode, on its device).
+
+    ``overrides`` change method settings that do not touch the weights (e.g. reward samples).
+    """
+    recipe = run.recipe()
+    weights = run.checkpoint_dir(checkpoint) / "discriminator.pt"
+    if not weights.is_file():
+        raise RunError(f"{run.path}: no checkpoint '{checkpoint}' ({weights} missing)")
+    task, demos = load_task_demos(recipe, datasets_root)
+    config = recipe.method.model_copy(update=overrides or {})
+    device = resolve_device(recipe.device)
+    model = METHODS[recipe.method.name].build(config, demos.obs_shape, StateNormalizer(demos.obs_shape))
+    model.load_state_dict(torch.load(weights, map_location=device, weights_only=True))
+    return task, demos, model.to(device).eval()
+
+
+def reward_landscape(
+    run: RunDir, checkpoint: str, datasets_root: Path, grid: int, samples: int, seed: int,
+    n_steps: int | None = None,
+) -> Path:
+    """The reward r(s, s') of a 1-D run on a grid over the state space (Fig. 6c–d), plus the
+    expert pairs and, for DIFO, generated pairs; writes ``reward/<checkpoint>.npz``."""
+    from difo_cli import generation
+    from difo_cli.methods.difo import DifoDiscriminator
+
+    task, demos, model = load_discriminator(run, checkpoint, datasets_root)
+    if task.obs_dim != 1:
+        raise RunError(f"{run.path}: plot-reward draws 1-D tasks (like sine); task "
+                       f"'{task.name}' has {task.obs_dim}-d states")
+    device = str(next(model.parameters()).device)
+    seed_everything(seed)
+    pairs = demos.obs_pairs()
+    lo = float(min(pairs.obs.min(), pairs.next_obs.min()))
+    hi = float(max(pairs.obs.max(), pairs.next_obs.max()))
+    axis = np.linspace(lo, hi, grid, dtype=np.float32)
+    s, s_next = np.meshgrid(axis, axis)  # rows: s', columns: s
+    flat_s = torch.as_tensor(s.reshape(-1, 1), device=device)
+    flat_next = torch.as_tensor(s_next.reshape(-1, 1), device=device)
+    with torch.no_grad():
+        reward = torch.stack([model.reward(flat_s, flat_next) for _ in range(samples)]).mean(0)
+    arrays = {"axis": axis, "reward": reward.cpu().numpy().reshape(grid, grid),
+              "expert_s": pairs.obs, "expert_next": pairs.next_obs,
+              "title": np.array(f"{run.recipe().method.name}: {run.path.name}")}
+    if isinstance(model, DifoDiscriminator) and run.recipe().method.name == "difo":
+        some = pairs.obs[: min(len(pairs.obs), 2000)]
+        arrays |= {"pairs_s": some, "pairs_next": generation.one_step_pairs(model, some, n_steps, device)}
+    out = run.path / "reward" / f"{checkpoint}.npz"
+    generation.save(out, **arrays)
+    return out
+
+
+def reward_stability(
+    run: RunDir, checkpoint: str, datasets_root: Path, sample_counts: list[int], repeats: int,
+    n_transitions: int, seed: int,
+) -> list[tuple[int, float, float]]:
+    """Appendix table: std/mean of the reward over ``repeats`` computations, averaged over
+    ``n_transitions`` expert transitions, per number of denoising samples n; returns rows
+    (n, ratio with paired noise, ratio with independent noise)."""
+    method = run.recipe().method
+    if not hasattr(method, "n_reward_samples"):
+        raise RunError(f"{run.path}: method '{method.name}' computes its reward without sampled "
+                       "noise; reward-stability needs a DIFO run")
+    rows = []
+    for n in sample_counts:
+        ratios = []
+        for paired in (True, False):
+            _, demos, model = load_discriminator(
+                run, checkpoint, datasets_root, {"n_reward_samples": n, "paired_noise": paired})
+            device = next(model.parameters()).device
+            pairs = demos.obs_pairs()
+            idx = np.arange(n_transitions) % len(pairs.obs)
+            obs = torch.as_tensor(pairs.obs[idx], device=device)
+            nxt = torch.as_tensor(pairs.next_obs[idx], device=device)
+            seed_everything(seed)
+            with torch.no_grad():
+                r = torch.stack([model.reward(obs, nxt) for _ in range(repeats)])
+            ratios.append(float((r.std(dim=0) / r.mean(dim=0)).mean()))
+        rows.append((n, ratios[0], ratios[1]))
+    return rows

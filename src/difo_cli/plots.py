@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.colors import LogNorm, SymLogNorm
 from matplotlib.patches import Rectangle
 
 
@@ -48,3 +49,33 @@ def plot_generated(npz: Path, out: Path) -> list[str]:
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return titles
+
+
+def plot_reward(npzs: list[Path], out: Path) -> list[str]:
+    """Fig. 6: the expert pairs, DIFO's generated pairs (when a run has them) and each run's
+    reward over (s, s') with a log colour scale; returns the panel titles."""
+    runs = []
+    for path in npzs:
+        with np.load(path, allow_pickle=False) as z:
+            runs.append({k: z[k] for k in z.files})
+    panels: list[tuple[str, dict[str, np.ndarray] | None]] = [("expert (s, s')", None)]
+    panels += [("generated (s, ŝ')", r) for r in runs if "pairs_s" in r][:1]
+    panels += [(str(r["title"]), r) for r in runs]
+    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.8), squeeze=False)
+    for ax, (title, r) in zip(axes[0], panels, strict=True):
+        if r is None:
+            ax.scatter(runs[0]["expert_s"][:, 0], runs[0]["expert_next"][:, 0], s=1, alpha=0.3)
+        elif title.startswith("generated"):
+            ax.scatter(r["pairs_s"][:, 0], r["pairs_next"][:, 0], s=1, alpha=0.5, color="C1")
+        else:
+            reward, axis = r["reward"], r["axis"]
+            norm = (LogNorm(vmin=max(reward.min(), 1e-6), vmax=reward.max()) if reward.min() > 0
+                    else SymLogNorm(linthresh=1e-2, vmin=reward.min(), vmax=reward.max()))
+            image = ax.pcolormesh(axis, axis, reward, norm=norm, cmap="viridis", shading="auto")
+            fig.colorbar(image, ax=ax, fraction=0.046)
+        ax.set(title=title[:40], xlabel="s", ylabel="s'")
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return [t for t, _ in panels]
