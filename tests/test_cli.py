@@ -142,3 +142,15 @@ def test_train_collects_missing_demos_when_asked(tmp_path: Path) -> None:
                        "--set", "eval.every=64")
     assert code == 0, out
     assert (data / "difo" / "pointmaze" / "expert-v0" / "data" / "metadata.json").is_file()
+
+
+def test_eval_of_a_run_without_that_checkpoint(datasets_root: Path, tmp_path: Path) -> None:
+    code, out = invoke("train", str(SMOKE / "sine-difo.yaml"), "--datasets", str(datasets_root),
+                       "--runs", str(tmp_path))
+    assert code == 0, out
+    (run,) = (tmp_path / "smoke-sine-difo").iterdir()
+    import shutil
+
+    shutil.rmtree(run / "checkpoints" / "best")
+    code, out = invoke("eval", str(run), "--checkpoint", "best")
+    assert code == 2 and "no checkpoint 'best'" in " ".join(out.split()), out

@@ -69,10 +69,7 @@ def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) ->
     """The run's agent with ``checkpoints/<checkpoint>/policy.pt``, on fresh seeded envs
     (``agent.get_env()``; close it when done)."""
     recipe = run.recipe()
-    weights = run.checkpoint_dir(checkpoint) / "policy.pt"
-    if not weights.is_file():
-        raise RunError(f"{run.path}: no checkpoint '{checkpoint}' ({weights} missing); "
-                       "the run may have stopped before its first evaluation")
+    weights = run.checkpoint_file(checkpoint, "policy.pt")
     device = resolve_device(recipe.device)
     venv = make_vec_env(get_task(recipe.task), n_envs, seed)
     rl = recipe.rl  # evaluation never fills SAC's replay buffer: do not allocate it
@@ -168,9 +165,7 @@ def load_discriminator(
     ``overrides`` change method settings that do not touch the weights (e.g. reward samples).
     """
     recipe = run.recipe()
-    weights = run.checkpoint_dir(checkpoint) / "discriminator.pt"
-    if not weights.is_file():
-        raise RunError(f"{run.path}: no checkpoint '{checkpoint}' ({weights} missing)")
+    weights = run.checkpoint_file(checkpoint, "discriminator.pt")
     task, demos = load_task_demos(recipe, datasets_root)
     config = recipe.method.model_copy(update=overrides or {})
     device = resolve_device(recipe.device)

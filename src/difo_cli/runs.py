@@ -142,6 +142,14 @@ class RunDir:
     def checkpoint_dir(self, name: str) -> Path:
         return self.path / "checkpoints" / name
 
+    def checkpoint_file(self, name: str, filename: str) -> Path:
+        """An existing file of checkpoint ``name`` (best or last), or a RunError saying why not."""
+        path = self.checkpoint_dir(name) / filename
+        if not path.is_file():
+            raise RunError(f"{self.path}: no checkpoint '{name}' ({path} missing); the run may "
+                           "have stopped before its first evaluation")
+        return path
+
     def metrics(self) -> list[dict[str, Any]]:
         path = self.path / "metrics.jsonl"
         return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
