@@ -10,7 +10,8 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "difo_cli"
 # package (or module) -> difo_cli modules it may import
 ALLOWED = {
     "diffusion": set(),
-    "data": {"errors"},
+    "data": {"errors", "files"},
+    "files": set(),
     "envs": {"envs", "data", "errors", "versions"},
     "rl": {"rl", "envs", "data", "errors"},
     "methods": {"methods", "diffusion", "rl", "data", "envs", "errors", "recipes", "runs"},

@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import tempfile
 import uuid
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -21,6 +20,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from difo_cli.errors import DataError
+from difo_cli.files import atomic_save_npz
 
 FORMAT_VERSION = 1
 Flatten = Callable[[Any], np.ndarray]
@@ -186,15 +186,7 @@ def save_npz(demos: DemoSet, path: Path, force: bool = False) -> None:
     arrays["terminal"] = np.array([t.terminal for t in demos.trajectories])
     arrays["success"] = np.array([bool(t.success) for t in demos.trajectories])
     arrays["metadata"] = np.array(json.dumps(dict(demos.metadata, format_version=FORMAT_VERSION)))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.stem}-", suffix=".npz")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez_compressed(f, allow_pickle=False, **arrays)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    atomic_save_npz(path, arrays)
 
 
 # --------------------------------------------------------------------------- reading

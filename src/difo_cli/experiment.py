@@ -13,6 +13,7 @@ from difo_cli.data import DemoSet
 from difo_cli.envs.collect import CollectResult, collect
 from difo_cli.envs.registry import TaskSpec, get_task, make_env
 from difo_cli.errors import DataError, RunError
+from difo_cli.files import atomic_save_npz
 from difo_cli.methods.adversarial import AdversarialTrainer, ProgressFn
 from difo_cli.methods.base import Discriminator, StateNormalizer
 from difo_cli.methods.registry import METHODS
@@ -27,7 +28,7 @@ def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, Demo
     method is one that may read expert actions."""
     task = get_task(recipe.task)
     demos = data.load_demos(recipe.demos.dataset, datasets_root, task.flatten,
-                            hint=f"{task.collect_command}")
+                            hint=task.collect_command)
     demos = demos.take(recipe.demos.n_trajectories)
     if not METHODS[recipe.method.name].uses_expert_actions:
         demos = demos.without_actions()
@@ -147,12 +148,13 @@ def generate_from_run(
     if task.obs_dim == 1:
         pairs = demos.obs_pairs()
         s = pairs.obs[: min(len(pairs.obs), 2000)]
-        generation.save(out, expert_s=pairs.obs, expert_next=pairs.next_obs, pairs_s=s,
-                        pairs_next=generation.one_step_pairs(model, s, n_steps, device))
+        atomic_save_npz(out, {"expert_s": pairs.obs, "expert_next": pairs.next_obs, "pairs_s": s,
+                              "pairs_next": generation.one_step_pairs(model, s, n_steps, device)})
     else:
         expert, generated = generation.rollouts(model, demos, n_trajectories, length or task.horizon,
                                                 n_steps, device)
-        generation.save(out, expert=expert, generated=generated, walls=generation.maze_walls(task))
+        atomic_save_npz(out, {"expert": expert, "generated": generated,
+                              "walls": generation.maze_walls(task)})
     return out
 
 
@@ -205,7 +207,7 @@ def reward_landscape(
         some = pairs.obs[: min(len(pairs.obs), 2000)]
         arrays |= {"pairs_s": some, "pairs_next": generation.one_step_pairs(model, some, n_steps, device)}
     out = run.path / "reward" / f"{checkpoint}.npz"
-    generation.save(out, **arrays)
+    atomic_save_npz(out, arrays)
     return out
 
 

@@ -6,7 +6,6 @@ states of expert demos, and saved next to the expert trajectories they start fro
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -15,7 +14,6 @@ import torch
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec, make_env
 from difo_cli.methods.difo import DifoDiscriminator
-from difo_cli.runs import atomic_write_bytes
 
 
 def rollouts(
@@ -54,10 +52,3 @@ def maze_walls(task: TaskSpec) -> np.ndarray:
     env.close()
     return np.asarray(walls, np.float32).reshape(-1, 4)
 
-
-def save(path: Path, **arrays: np.ndarray) -> None:
-    import io
-
-    buf = io.BytesIO()
-    np.savez_compressed(buf, allow_pickle=False, **arrays)
-    atomic_write_bytes(path, buf.getvalue())

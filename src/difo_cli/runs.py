@@ -10,9 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import random
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -22,23 +20,11 @@ import torch
 
 from difo_cli import __version__, recipes
 from difo_cli.errors import RunError
+from difo_cli.files import atomic_write_bytes
 from difo_cli.recipes import Recipe
 from difo_cli.versions import git_revision, package_versions
 
 EVAL_COLUMNS = ("env_steps", "return_mean", "return_std", "success_rate", "length_mean", "wall_s")
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write to a temporary file beside ``path``, then rename: readers never see half a file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.name}-")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def atomic_write_text(path: Path, text: str) -> None:
