@@ -2,10 +2,12 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
 from difo_cli import recipes
+from difo_cli.errors import DataError
 from difo_cli.experiment import load_task_demos, train
 from difo_cli.methods.base import StateNormalizer, TransitionBatch
 from difo_cli.methods.registry import METHODS
@@ -23,8 +25,12 @@ def smoke_recipe(name: str, overrides: list[str] | None = None) -> recipes.Recip
     return recipes.load(path, overrides)
 
 
+DISCRIMINATOR_METHODS = sorted(n for n, m in METHODS.items() if m.discriminator_cls is not None)
+OWN_LOOP_METHODS = sorted(n for n, m in METHODS.items() if m.discriminator_cls is None)
+
+
 @pytest.mark.parametrize("algo", ["sac", "ppo"])
-@pytest.mark.parametrize("name", sorted(METHODS))
+@pytest.mark.parametrize("name", DISCRIMINATOR_METHODS)
 def test_one_short_training_run_on_sine(
     name: str, algo: str, datasets_root: Path, tmp_path: Path
 ) -> None:
@@ -33,11 +39,48 @@ def test_one_short_training_run_on_sine(
     run, result = train(recipe, 0, tmp_path, datasets_root, "pytest")
     assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
     rows = run.metrics()
-    assert any("disc/loss" in row for row in rows)
+    trained = "pretrain/loss_expert_label_on_expert" if name == "difo-na" else "disc/loss"
+    assert any(trained in row for row in rows)
     assert any(f"{algo}/learning_rate" in row for row in rows)
+    assert {"policy.pt", "discriminator.pt"} <= {p.name for p in (run.path / "checkpoints/best").iterdir()}
 
 
-@pytest.mark.parametrize("name", sorted(METHODS))
+@pytest.mark.parametrize("name", OWN_LOOP_METHODS)
+def test_own_loop_methods_train_on_sine(name: str, datasets_root: Path, tmp_path: Path) -> None:
+    recipe = smoke_recipe(name)
+    run, result = train(recipe, 0, tmp_path, datasets_root, "pytest")
+    assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
+    rows = run.metrics()
+    assert any("bc/neglogp" in row for row in rows)
+    unit = "batches" if name == "bc" else "env_steps"
+    assert rows[-1][unit] >= recipe.budget.total
+    assert (run.path / "checkpoints/best/policy.pt").is_file()
+
+
+@pytest.mark.parametrize("name", sorted(n for n, m in METHODS.items() if not m.uses_expert_actions))
+def test_state_only_methods_never_get_expert_actions(name: str, datasets_root: Path) -> None:
+    """State-only methods are handed demos with the actions stripped, so reading them would fail;
+    the training runs above show each one trains to the end on them."""
+    _, demos = load_task_demos(smoke_recipe(name), datasets_root)
+    assert not demos.has_actions
+    assert all(t.acts is None for t in demos.trajectories)
+
+
+def test_bc_is_the_privileged_exception(datasets_root: Path, tmp_path: Path) -> None:
+    assert [n for n, m in METHODS.items() if m.uses_expert_actions] == ["bc"]
+    assert "PRIVILEGED" in METHODS["bc"].description
+    _, demos = load_task_demos(smoke_recipe("bc"), datasets_root)
+    assert demos.has_actions
+    rng = np.random.default_rng(0)
+    s = rng.uniform(0, 1, (200, 1))
+    np.savez(tmp_path / "obs_only.npz", obs=np.stack([s, s], axis=1).astype(np.float32))
+    recipe = smoke_recipe("bc", [f"demos.dataset={tmp_path / 'obs_only.npz'}"])
+    with pytest.raises(DataError, match="bc reads the expert's actions"):
+        train(recipe, 0, tmp_path / "runs", datasets_root, "pytest")
+    assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("name", DISCRIMINATOR_METHODS)
 def test_discriminator_loss_falls_on_fixed_batches(name: str, datasets_root: Path) -> None:
     recipe = smoke_recipe(name)
     _, demos = load_task_demos(recipe, datasets_root)

@@ -19,7 +19,7 @@ from rich.table import Table
 from difo_cli.errors import DifoError
 
 if TYPE_CHECKING:
-    from difo_cli.methods.adversarial import Progress
+    from difo_cli.methods.recording import Progress
     from difo_cli.rl.evaluation import EvalResult
     from difo_cli.runs import RunDir
 
@@ -115,7 +115,7 @@ def _progress_printer(bar: ProgressBar, task_id: TaskID) -> Callable[[Progress],
     last_logged: list[object] = [None]
 
     def update(p: Progress) -> None:
-        info = f"{p.steps_per_s:6.0f} steps/s"
+        info = f"{p.steps_per_s:6.0f} {p.unit.split()[-1]}/s"
         if not math.isnan(p.train_success_rate):
             info += f"  train success {p.train_success_rate:5.1%}"
         elif not math.isnan(p.train_return_mean):
@@ -124,10 +124,10 @@ def _progress_printer(bar: ProgressBar, task_id: TaskID) -> Callable[[Progress],
             e = p.last_eval
             info += (f"  eval success {e.success_rate:5.1%}" if not math.isnan(e.success_rate)
                      else f"  eval return {e.return_mean:8.3f}")
-        bar.update(task_id, completed=p.env_steps, info=info)
+        bar.update(task_id, completed=p.steps, info=info)
         if not console.is_terminal and p.last_eval is not None and p.last_eval is not last_logged[0]:
             last_logged[0] = p.last_eval
-            console.print(f"{p.env_steps:>10,} env steps  {info.strip()}", highlight=False)
+            console.print(f"{p.steps:>10,} {p.unit}  {info.strip()}", highlight=False)
 
     return update
 
@@ -162,7 +162,7 @@ def train(
                        "{task.total:,.0f}"), TimeElapsedColumn(), TimeRemainingColumn(),
                        TextColumn("{task.fields[info]}")]
             with ProgressBar(*columns, console=console, transient=False) as bar:
-                tid = bar.add_task("train", total=recipe.budget.env_steps, info="")
+                tid = bar.add_task("train", total=recipe.budget.total, info="")
                 run, result = train_one(recipe, s, runs, datasets, _command(ctx),
                                         _progress_printer(bar, tid))
             console.print(f"seed {s}: {run.path}")

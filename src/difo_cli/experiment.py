@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import torch
@@ -14,8 +15,11 @@ from difo_cli.envs.collect import CollectResult, collect
 from difo_cli.envs.registry import TaskSpec, get_task, make_env
 from difo_cli.errors import DataError, RunError
 from difo_cli.files import atomic_save_npz
-from difo_cli.methods.adversarial import AdversarialTrainer, ProgressFn
+from difo_cli.methods.adversarial import AdversarialTrainer
 from difo_cli.methods.base import Discriminator, StateNormalizer
+from difo_cli.methods.bc import BCTrainer
+from difo_cli.methods.bco import BCOTrainer
+from difo_cli.methods.recording import ProgressFn
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 from difo_cli.rl.agents import SACConfig, build_agent, make_vec_env
@@ -32,7 +36,31 @@ def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, Demo
     demos = demos.take(recipe.demos.n_trajectories)
     if not METHODS[recipe.method.name].uses_expert_actions:
         demos = demos.without_actions()
+    elif not demos.has_actions:
+        raise DataError(f"{recipe.demos.dataset}: {recipe.method.name} reads the expert's actions and "
+                        "these demos have none; give it demos with actions (difo collect records them)")
     return task, demos
+
+
+class Trainer(Protocol):
+    def learn(self) -> EvalResult: ...
+
+    def close(self) -> None: ...
+
+
+def make_trainer(
+    recipe: Recipe, task: TaskSpec, demos: DemoSet, seed: int, device: str, run: RunDir | None,
+    progress: ProgressFn | None,
+) -> Trainer:
+    """The method's trainer: the shared adversarial loop, or BCO's or BC's own."""
+    method = METHODS[recipe.method.name]
+    if method.trainer == "bc":
+        return BCTrainer(recipe, task, demos, seed, device, run, progress)
+    if method.trainer == "bco":
+        return BCOTrainer(recipe, task, demos, seed, device, run, progress)
+    normalizer = StateNormalizer.from_pairs(demos.obs_pairs())
+    discriminator = method.build(recipe.method, demos.obs_shape, normalizer)
+    return AdversarialTrainer(recipe, task, demos, discriminator, seed, device, run, progress)
 
 
 def train(
@@ -47,13 +75,10 @@ def train(
     run = RunDir.create(runs_root, recipe, seed, command, device)
     run.update_meta(demos={"dataset": recipe.demos.dataset, "n_trajectories": len(demos.trajectories),
                            "n_transitions": demos.n_transitions, "metadata": demos.metadata})
-    trainer = None
+    trainer: Trainer | None = None
     try:
         seed_everything(seed)
-        method = METHODS[recipe.method.name]
-        normalizer = StateNormalizer.from_pairs(demos.obs_pairs())
-        discriminator = method.build(recipe.method, demos.obs_shape, normalizer)
-        trainer = AdversarialTrainer(recipe, task, demos, discriminator, seed, device, run, progress)
+        trainer = make_trainer(recipe, task, demos, seed, device, run, progress)
         result = trainer.learn()
     except BaseException as err:
         run.log(f"failed: {type(err).__name__}: {err}")

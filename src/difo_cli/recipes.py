@@ -34,7 +34,18 @@ class DemosConfig(_Frozen):
 
 
 class BudgetConfig(_Frozen):
-    env_steps: Annotated[int, Field(gt=0)]
+    """How long to train: env steps for every method that interacts, gradient batches for BC."""
+
+    env_steps: Annotated[int, Field(gt=0)] | None = None
+    batches: Annotated[int, Field(gt=0)] | None = None
+
+    @property
+    def total(self) -> int:
+        """The one budget that is set (``validate`` guarantees exactly one)."""
+        value = self.env_steps if self.env_steps is not None else self.batches
+        if value is None:
+            raise ValueError("a budget needs env_steps or batches")
+        return value
 
 
 class EvalConfig(_Frozen):
@@ -148,13 +159,32 @@ def _describe(err: ValidationError, source: str) -> str:
     return f"{source}: key '{key}': {e['msg']} (got {e.get('input')!r})"
 
 
+def _check_method_fits(recipe: Recipe, source: str) -> None:
+    """The budget unit and RL block the recipe's method trains with."""
+    method = recipe.method
+    unit, other = method.budget_unit, "batches" if method.budget_unit == "env_steps" else "env_steps"
+    if getattr(recipe.budget, unit) is None:
+        example = "budget: {batches: 100000}" if unit == "batches" else "budget: {env_steps: 1000000}"
+        raise RecipeError(f"{source}: key 'budget.{unit}': method {method.name} counts its budget in "
+                          f"{unit.replace('_', ' ')}; set it, e.g. {example}")
+    if getattr(recipe.budget, other) is not None:
+        raise RecipeError(f"{source}: key 'budget.{other}': method {method.name} counts its budget in "
+                          f"{unit.replace('_', ' ')}; remove budget.{other}")
+    if recipe.rl.algo not in method.rl_algos:
+        raise RecipeError(f"{source}: key 'rl.algo': method {method.name} trains with "
+                          f"{' or '.join(method.rl_algos)}, not {recipe.rl.algo}; set rl.algo: "
+                          f"{method.rl_algos[0]}")
+
+
 def validate(raw: Any, source: str) -> Recipe:
     if not isinstance(raw, dict):
         raise RecipeError(f"{source}: a recipe must be a YAML mapping of keys to values")
     try:
-        return Recipe.model_validate(raw)
+        recipe = Recipe.model_validate(raw)
     except ValidationError as err:
         raise RecipeError(_describe(err, source)) from None
+    _check_method_fits(recipe, source)
+    return recipe
 
 
 def load(path: str | Path, overrides: list[str] | None = None) -> Recipe:

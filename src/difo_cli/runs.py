@@ -24,7 +24,8 @@ from difo_cli.files import atomic_write_bytes
 from difo_cli.recipes import Recipe
 from difo_cli.versions import git_revision, package_versions
 
-EVAL_COLUMNS = ("env_steps", "return_mean", "return_std", "success_rate", "length_mean", "wall_s")
+EVAL_COLUMNS = ("return_mean", "return_std", "success_rate", "length_mean", "wall_s")
+PROGRESS_COLUMNS = ("env_steps", "batches")  # what a run counts: env steps, or BC's batches
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -116,10 +117,11 @@ class RunDir:
         path = self.path / "eval.csv"
         new = not path.exists()
         with open(path, "a", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=EVAL_COLUMNS)
+            columns = [k for k in PROGRESS_COLUMNS if k in row][:1] + list(EVAL_COLUMNS)
+            writer = csv.DictWriter(f, fieldnames=columns)
             if new:
                 writer.writeheader()
-            writer.writerow({k: row[k] for k in EVAL_COLUMNS})
+            writer.writerow({k: row[k] for k in columns})
 
     def log(self, message: str) -> None:
         with open(self.path / "log.txt", "a") as f:
@@ -127,6 +129,14 @@ class RunDir:
 
     def checkpoint_dir(self, name: str) -> Path:
         return self.path / "checkpoints" / name
+
+    def save_checkpoint(self, name: str, state_dicts: dict[str, dict[str, Any]],
+                        trainer_state: dict[str, Any]) -> None:
+        """``checkpoints/<name>/<key>.pt`` for each state dict, and ``trainer_state.json``."""
+        where = self.checkpoint_dir(name)
+        for key, state_dict in state_dicts.items():
+            atomic_torch_save(state_dict, where / f"{key}.pt")
+        atomic_write_text(where / "trainer_state.json", json.dumps(trainer_state, indent=2) + "\n")
 
     def checkpoint_file(self, name: str, filename: str) -> Path:
         """An existing file of checkpoint ``name`` (best or last), or a RunError saying why not."""

@@ -8,46 +8,31 @@ discriminator whenever SAC samples a batch. With PPO a rollout is ``n_envs × n_
 transitions whose rewards are fixed at collection time, and agent transitions come from the
 last ``disc_buffer_size`` steps. The loop is SB3's own ``learn``; difo hooks in through a
 callback at the end of each rollout.
+
+A :class:`FrozenReward` (DIFO-NA) is pre-trained on expert rows before RL and never updated
+after: its reward is applied at collection time for both backends (it cannot go stale), with
+SB3's ``VecNormalize`` return scaling when the method asks for it (official notes §3.6).
 """
 
 from __future__ import annotations
 
-import json
-import math
-import time
 from collections import defaultdict
-from collections.abc import Callable
-from typing import Any, NamedTuple, Protocol
+from typing import Any, Protocol
 
-import numpy as np
 import torch
-from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec
-from difo_cli.methods.base import Discriminator, TransitionBatch
+from difo_cli.methods.base import AdversarialConfig, Discriminator, FrozenReward, TransitionBatch
+from difo_cli.methods.recording import ProgressFn, Recorder, mean_or_nan
 from difo_cli.recipes import Recipe
-from difo_cli.rl.agents import SACConfig, build_agent, make_vec_env
-from difo_cli.rl.evaluation import EvalResult, evaluate
+from difo_cli.rl.agents import SACConfig, SupervisedPolicyConfig, build_agent, make_vec_env
+from difo_cli.rl.evaluation import EvalResult
 from difo_cli.rl.relabel import RelabelingReplayBuffer
 from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv
-from difo_cli.runs import RunDir, atomic_torch_save, atomic_write_text
-
-EVAL_SEED_OFFSET = 1_000_003
-
-
-class Progress(NamedTuple):
-    env_steps: int
-    total_steps: int
-    steps_per_s: float
-    train_success_rate: float
-    train_return_mean: float
-    last_eval: EvalResult | None
-
-
-ProgressFn = Callable[[Progress], None]
+from difo_cli.runs import RunDir
 
 
 class AgentTransitions(Protocol):
@@ -90,27 +75,39 @@ class AdversarialTrainer:
         self, recipe: Recipe, task: TaskSpec, demos: DemoSet, discriminator: Discriminator,
         seed: int, device: str, run: RunDir | None = None, progress: ProgressFn | None = None,
     ) -> None:
-        self.recipe, self.task, self.run, self.progress = recipe, task, run, progress
-        self.config = recipe.method
-        self.eval_venv = make_vec_env(task, min(recipe.eval.episodes, 10), seed + EVAL_SEED_OFFSET)
-        self.venv: VecEnv = make_vec_env(task, recipe.rl.n_envs, seed)
-        self.agent_transitions: AgentTransitions
-        if isinstance(recipe.rl, SACConfig):
-            self.agent = build_agent(recipe.rl, self.venv, seed, device, RelabelingReplayBuffer)
-            buffer: RelabelingReplayBuffer = self.agent.replay_buffer  # type: ignore[union-attr,assignment]
-            buffer.reward_fn = self.reward
-            self.agent_transitions = buffer
-        else:
-            self.venv = LearnedRewardVecEnv(self.venv, self.reward, recipe.rl.disc_buffer_size, device)
-            self.agent = build_agent(recipe.rl, self.venv, seed, device)
-            self.agent_transitions = self.venv.history
+        config, rl = recipe.method, recipe.rl
+        if (recipe.budget.env_steps is None or isinstance(rl, SupervisedPolicyConfig)
+                or not isinstance(config, AdversarialConfig)):
+            raise ValueError("adversarial training needs an adversarial method, budget.env_steps "
+                             "and rl.algo sac or ppo")
+        self.recipe, self.task, self.total_steps = recipe, task, recipe.budget.env_steps
+        self.config: AdversarialConfig = config
         self.discriminator = discriminator.to(device)
         self.disc_optimizer = torch.optim.Adam(
             self.discriminator.parameters(), lr=self.config.disc_lr, fused=True
         )
         self.expert = ExpertSampler(demos, self.config.batch_size, seed, device)
-        self.best_metric = -math.inf
-        self.last_eval: EvalResult | None = None
+        self.recorder = Recorder(recipe, task, seed, run, progress, self.total_steps)
+        venv: VecEnv = make_vec_env(task, recipe.rl.n_envs, seed)
+        self.agent_transitions: AgentTransitions | None = None
+        self.reward_source: Any
+        if isinstance(discriminator, FrozenReward):
+            self.pretrain(discriminator)
+            venv = self.reward_source = LearnedRewardVecEnv(venv, self.reward, 1, device)
+            if discriminator.normalize_reward:
+                venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=rl.gamma)
+            self.agent = build_agent(recipe.rl, venv, seed, device)
+        elif isinstance(rl, SACConfig):
+            self.agent = build_agent(rl, venv, seed, device, RelabelingReplayBuffer)
+            buffer: RelabelingReplayBuffer = self.agent.replay_buffer  # type: ignore[union-attr,assignment]
+            buffer.reward_fn = self.reward
+            self.agent_transitions = self.reward_source = buffer
+        else:
+            venv = self.reward_source = LearnedRewardVecEnv(venv, self.reward, rl.disc_buffer_size,
+                                                            device)
+            self.agent = build_agent(recipe.rl, venv, seed, device)
+            self.agent_transitions = venv.history
+        self.venv = venv
 
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         self.discriminator.eval()
@@ -120,59 +117,66 @@ class AdversarialTrainer:
         return r
 
     def learned_reward_mean(self) -> float:
-        """Mean learned reward of the last SAC batch or PPO step."""
-        source = self.agent.replay_buffer if isinstance(self.agent, SAC) else self.venv
-        return float(getattr(source, "last_reward_mean", float("nan")))
+        """Mean learned reward (before any normalisation) of the last SAC batch or env step."""
+        return float(getattr(self.reward_source, "last_reward_mean", float("nan")))
+
+    def _step(self, loss: torch.Tensor) -> None:
+        self.disc_optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.config.max_grad_norm is not None:
+            torch.nn.utils.clip_grad_norm_(self.discriminator.parameters(), self.config.max_grad_norm)
+        self.disc_optimizer.step()
+
+    def pretrain(self, model: FrozenReward) -> None:
+        """``n_pretrain_steps`` steps on expert rows alone, then freeze."""
+        sums: dict[str, float] = defaultdict(float)
+        for step in range(1, model.n_pretrain_steps + 1):
+            loss, stats = model.expert_loss(self.expert.sample())
+            self._step(loss)
+            for k, v in stats.items():
+                sums[k] += v
+            if step % self.recipe.log_every == 0 or step == model.n_pretrain_steps:
+                n = step % self.recipe.log_every or self.recipe.log_every
+                self.recorder.write_metrics(0, {"pretrain/steps": step,
+                                                **{k: v / n for k, v in sums.items()}})
+                sums.clear()
+        self.discriminator.requires_grad_(False)
+        self.recorder.last_log_step = -1
 
     def train_discriminator(self) -> dict[str, float]:
         """``n_disc_updates_per_round`` steps; returns the mean of each stat."""
+        if self.agent_transitions is None:
+            raise RuntimeError("a frozen reward is not trained on agent data")
         sums: dict[str, float] = defaultdict(float)
         n = self.config.n_disc_updates_per_round
         for _ in range(n):
             expert = self.expert.sample()
             agent = TransitionBatch(*self.agent_transitions.sample_obs_pairs(self.config.batch_size))
             loss, stats = self.discriminator.loss(expert, agent)
-            self.disc_optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            if self.config.max_grad_norm is not None:
-                torch.nn.utils.clip_grad_norm_(self.discriminator.parameters(), self.config.max_grad_norm)
-            self.disc_optimizer.step()
+            self._step(loss)
             for k, v in stats.items():
                 sums[k] += v
         return {k: v / n for k, v in sums.items()}
 
-    def evaluate(self) -> EvalResult:
-        return evaluate(self.agent, self.eval_venv, self.recipe.eval.episodes,
-                        self.recipe.eval.deterministic)
-
-    def save_checkpoint(self, name: str, env_steps: int) -> None:
-        if self.run is None:
-            return
-        where = self.run.checkpoint_dir(name)
-        atomic_torch_save(self.agent.policy.state_dict(), where / "policy.pt")
-        atomic_torch_save(self.discriminator.state_dict(), where / "discriminator.pt")
-        state = {"env_steps": env_steps, "eval": self.last_eval._asdict() if self.last_eval else None}
-        atomic_write_text(where / "trainer_state.json", json.dumps(state, indent=2) + "\n")
+    def evaluate(self, steps: int) -> EvalResult:
+        return self.recorder.evaluate(self.agent, steps, {"policy": self.agent.policy,
+                                                          "discriminator": self.discriminator})
 
     def learn(self) -> EvalResult:
         """Train for the recipe's budget; evaluate every ``eval.every`` steps and at the end."""
         callback = _RoundCallback(self)
-        self.agent.learn(total_timesteps=self.recipe.budget.env_steps, callback=callback,
+        self.agent.learn(total_timesteps=self.total_steps, callback=callback,
                          log_interval=None)  # type: ignore[arg-type]
-        if callback.last_log_step != self.agent.num_timesteps:
+        steps = self.agent.num_timesteps
+        if self.recorder.last_log_step != steps:
             callback.write_metrics()
-        if self.last_eval is None or callback.last_eval_step != self.agent.num_timesteps:
-            return callback.run_eval()
-        return self.last_eval
+        if self.recorder.last_eval is None or self.recorder.last_eval_step != steps:
+            return self.evaluate(steps)
+        return self.recorder.last_eval
 
     def close(self) -> None:
         self.venv.close()
-        self.eval_venv.close()
-
-
-def _mean(values: Any) -> float:
-    values = list(values)
-    return float(np.mean(values)) if values else float("nan")
+        self.recorder.close()
 
 
 class _RoundCallback(BaseCallback):
@@ -181,11 +185,6 @@ class _RoundCallback(BaseCallback):
     def __init__(self, trainer: AdversarialTrainer) -> None:
         super().__init__()
         self.trainer = trainer
-        self.start = time.perf_counter()
-        self.next_log = trainer.recipe.log_every
-        self.next_eval = trainer.recipe.eval.every
-        self.last_eval_step = -1
-        self.last_log_step = -1
         self.disc_sums: dict[str, float] = defaultdict(float)
         self.disc_rounds = 0
 
@@ -193,41 +192,31 @@ class _RoundCallback(BaseCallback):
         return True
 
     def _on_rollout_end(self) -> None:
-        t = self.trainer
-        if t.agent_transitions.size() > 0 and t.config.n_disc_updates_per_round > 0:
+        t, rec = self.trainer, self.trainer.recorder
+        source = t.agent_transitions
+        if source is not None and source.size() > 0 and t.config.n_disc_updates_per_round > 0:
             for k, v in t.train_discriminator().items():
                 self.disc_sums[k] += v
             self.disc_rounds += 1
         steps = self.num_timesteps
-        if steps >= self.next_log:
+        if rec.log_due(steps):
             self.write_metrics()
-            while self.next_log <= steps:
-                self.next_log += t.recipe.log_every
-        if steps >= self.next_eval:
-            self.run_eval()
-            while self.next_eval <= steps:
-                self.next_eval += t.recipe.eval.every
-        if t.progress is not None:
-            t.progress(Progress(steps, t.recipe.budget.env_steps, self._fps(), *self._train_stats(),
-                                t.last_eval))
-
-    def _fps(self) -> float:
-        return self.num_timesteps / max(time.perf_counter() - self.start, 1e-9)
+        if rec.eval_due(steps):
+            t.evaluate(steps)
+        rec.report(steps, *self._train_stats())
 
     def _train_stats(self) -> tuple[float, float]:
         agent = self.trainer.agent
-        success = _mean(agent.ep_success_buffer)
-        ret = _mean(ep["r"] for ep in agent.ep_info_buffer)  # type: ignore[union-attr]
-        return success, ret
+        ret = mean_or_nan(ep["r"] for ep in agent.ep_info_buffer)  # type: ignore[union-attr]
+        return mean_or_nan(agent.ep_success_buffer or []), ret
 
     def write_metrics(self) -> None:
         t = self.trainer
         success, ret = self._train_stats()
         sb3 = t.agent.logger.name_to_value
         row: dict[str, Any] = {
-            "env_steps": self.num_timesteps, "wall_s": time.perf_counter() - self.start,
-            "train/steps_per_s": self._fps(), "train/success_rate": success,
-            "train/return_mean": ret, "train/episodes": len(t.agent.ep_info_buffer or []),
+            "train/success_rate": success, "train/return_mean": ret,
+            "train/episodes": len(t.agent.ep_info_buffer or []),
             "train/learned_reward_mean": t.learned_reward_mean(),
             **{f"{t.recipe.rl.algo}/{k.split('/')[-1]}": float(v) for k, v in sb3.items()
                if k.startswith("train/")},
@@ -235,24 +224,4 @@ class _RoundCallback(BaseCallback):
         }
         self.disc_sums.clear()
         self.disc_rounds = 0
-        self.last_log_step = self.num_timesteps
-        if t.run is not None:
-            t.run.append_metrics(row)
-
-    def run_eval(self) -> EvalResult:
-        t = self.trainer
-        result = t.evaluate()
-        t.last_eval = result
-        self.last_eval_step = self.num_timesteps
-        if t.run is None:
-            return result
-        t.run.append_eval({**result._asdict(), "env_steps": self.num_timesteps,
-                           "wall_s": time.perf_counter() - self.start})
-        t.save_checkpoint("last", self.num_timesteps)
-        metric = result.success_rate if t.task.metric == "success" else result.return_mean
-        if metric > t.best_metric:
-            t.best_metric = metric
-            t.save_checkpoint("best", self.num_timesteps)
-        t.run.log(f"eval at {self.num_timesteps}: return {result.return_mean:.3f} "
-                  f"success {result.success_rate:.3f}")
-        return result
+        t.recorder.write_metrics(self.num_timesteps, row)

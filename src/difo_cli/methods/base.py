@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Annotated, NamedTuple
+from typing import Annotated, ClassVar, NamedTuple
 
 import numpy as np
 import torch
@@ -25,6 +25,8 @@ class AdversarialConfig(BaseModel):
     """Settings every adversarial method shares (official notes §2.1–2.2)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
+    budget_unit: ClassVar[str] = "env_steps"
+    rl_algos: ClassVar[tuple[str, ...]] = ("sac", "ppo")
 
     disc_lr: Annotated[float, Field(gt=0)] = 1e-4
     batch_size: Annotated[int, Field(gt=0)] = Field(
@@ -52,6 +54,27 @@ class Discriminator(nn.Module, ABC):
     @abstractmethod
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         """(B,) policy reward; called under ``torch.no_grad`` in eval mode."""
+
+
+class FrozenReward(Discriminator):
+    """A reward learned from expert rows alone before RL and frozen after (DIFO-NA).
+
+    The trainer runs ``n_pretrain_steps`` steps of :meth:`expert_loss`, then applies
+    :meth:`reward` at collection time and never updates the model again; agent data is
+    never seen, so :meth:`loss` ignores its agent batch.
+    """
+
+    n_pretrain_steps: int
+    normalize_reward: bool
+
+    @abstractmethod
+    def expert_loss(self, expert: TransitionBatch) -> tuple[torch.Tensor, dict[str, float]]:
+        """The pre-training loss on an expert batch, and scalar stats."""
+
+    def loss(
+        self, expert: TransitionBatch, agent: TransitionBatch
+    ) -> tuple[torch.Tensor, dict[str, float]]:
+        return self.expert_loss(expert)
 
 
 def bce_expert_vs_agent(logits: torch.Tensor, n_expert: int) -> tuple[torch.Tensor, dict[str, float]]:

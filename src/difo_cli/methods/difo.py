@@ -22,6 +22,7 @@ Choices, with reasons:
   independently (official notes §1.5 quirk); ``paired_noise: false`` reproduces that.
 - L_MSE is the mean of L^E over expert rows, as Eq. 7 writes it. The authors' code averages
   over expert and (zeroed) agent rows, i.e. half of that (official notes §1.6).
+  ``mse_on_agent: true`` adds the mean of L^A over agent rows (the appendix ablation).
 - One logit scale λ_σ serves training and reward (the authors' reward path hard-codes 10).
 - Inputs are normalised by a frozen expert-range map (see ``StateNormalizer``).
 """
@@ -47,6 +48,15 @@ from difo_cli.methods.base import (
 AGENT, EXPERT = 0, 1
 
 
+def denoising_loss(
+    denoiser: ConditionalMLPUNet, schedule: NoiseSchedule, x0: torch.Tensor, cond: torch.Tensor | None,
+    labels: torch.Tensor, t: torch.Tensor, noise: torch.Tensor,
+) -> torch.Tensor:
+    """Per-row single-step loss mean_d (ε − ε_φ(x_t, t | cond, label))², shape (B,)."""
+    eps_hat = denoiser(schedule.add_noise(x0, noise, t), t, labels, cond)
+    return (eps_hat - noise).pow(2).mean(dim=-1)
+
+
 class DifoConfig(AdversarialConfig):
     name: Literal["difo"] = "difo"
     bce_weight: Annotated[float, Field(ge=0)] = 0.1
@@ -58,6 +68,9 @@ class DifoConfig(AdversarialConfig):
     reward_t_range: tuple[int, int] = (250, 750)
     n_reward_samples: Annotated[int, Field(ge=1)] = 1
     paired_noise: bool = True
+    mse_on_agent: bool = Field(
+        default=False, description="Also minimise L^A on agent rows (the paper's appendix ablation)."
+    )
 
 
 class DifoDiscriminator(Discriminator):
@@ -97,10 +110,9 @@ class DifoDiscriminator(Discriminator):
         else:
             t = self.schedule.sample_timesteps(2 * b, t_low, t_high, x0.device)
             noise = torch.randn(2 * b, *x0.shape[1:], device=x0.device)
-        x_t = self.schedule.add_noise(x0.repeat(2, 1), noise, t)
         labels = torch.cat([torch.full((b,), AGENT), torch.full((b,), EXPERT)]).to(x0.device)
-        eps_hat = self.denoiser(x_t, t, labels, None if s is None else s.repeat(2, 1))
-        losses = (eps_hat - noise).pow(2).mean(dim=-1)
+        losses = denoising_loss(self.denoiser, self.schedule, x0.repeat(2, 1),
+                                None if s is None else s.repeat(2, 1), labels, t, noise)
         return losses[:b], losses[b:]
 
     def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
@@ -122,6 +134,8 @@ class DifoDiscriminator(Discriminator):
         logits = self.config.logit_scale * (loss_agent - loss_expert)
         bce, bce_stats = bce_expert_vs_agent(logits, n_e)
         mse = loss_expert[:n_e].mean()
+        if self.config.mse_on_agent:
+            mse = mse + loss_agent[n_e:].mean()
         total = self.config.mse_weight * mse + self.config.bce_weight * bce
         with torch.no_grad():
             stats = {

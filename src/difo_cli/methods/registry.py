@@ -4,16 +4,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import Field
 
-from difo_cli.methods import airlfo, difo, difo_uncond, gaifo, waifo
+from difo_cli.methods import airlfo, bc, bco, difo, difo_na, difo_uncond, gaifo, waifo
 from difo_cli.methods.base import Discriminator, StateNormalizer
 
 MethodConfig = Annotated[
-    difo.DifoConfig | difo_uncond.DifoUncondConfig | gaifo.GaifoConfig | waifo.WaifoConfig
-    | airlfo.AirlfoConfig,
+    difo.DifoConfig | difo_na.DifoNaConfig | difo_uncond.DifoUncondConfig | gaifo.GaifoConfig
+    | waifo.WaifoConfig | airlfo.AirlfoConfig | bco.BCOConfig | bc.BCConfig,
     Field(discriminator="name"),
 ]
 
@@ -23,11 +23,14 @@ class MethodInfo:
     name: str
     config_cls: type[Any]
     description: str
-    discriminator_cls: Callable[[Any, int, StateNormalizer], Discriminator]
+    discriminator_cls: Callable[[Any, int, StateNormalizer], Discriminator] | None
+    trainer: Literal["adversarial", "bco", "bc"] = "adversarial"
     uses_expert_actions: bool = False
 
     def build(self, config: Any, obs_shape: tuple[int, ...], normalizer: StateNormalizer) -> Discriminator:
         """The method's discriminator for states of ``obs_shape``, normalised by ``normalizer``."""
+        if self.discriminator_cls is None:
+            raise ValueError(f"{self.name} has no discriminator")
         if len(obs_shape) != 1:
             raise ValueError(f"{self.name}'s networks need vector states, got shape {obs_shape}")
         return self.discriminator_cls(config, obs_shape[0], normalizer)
@@ -38,6 +41,11 @@ METHODS: dict[str, MethodInfo] = {
         "difo", difo.DifoConfig,
         "conditional diffusion discriminator, reward softplus(λσ(L_A − L_E)) (NeurIPS 2024)",
         difo.DifoDiscriminator,
+    ),
+    "difo-na": MethodInfo(
+        "difo-na", difo_na.DifoNaConfig,
+        "DIFO ablation: diffusion pre-trained on expert data only, frozen, reward −L_E, no agent data",
+        difo_na.DifoNaReward,
     ),
     "difo-uncond": MethodInfo(
         "difo-uncond", difo_uncond.DifoUncondConfig,
@@ -58,5 +66,15 @@ METHODS: dict[str, MethodInfo] = {
         "airlfo", airlfo.AirlfoConfig,
         "shaped reward g(s) + γh(s') − h(s) as the logit, BCE, reward f (Fu et al. 2018, state-only)",
         airlfo.AirlfoDiscriminator,
+    ),
+    "bco": MethodInfo(
+        "bco", bco.BCOConfig,
+        "inverse dynamics from the agent's own data labels expert (s, s'), then BC (Torabi et al. 2018)",
+        None, trainer="bco",
+    ),
+    "bc": MethodInfo(
+        "bc", bc.BCConfig,
+        "PRIVILEGED: behavioural cloning on the expert's actions (not LfO; an upper-bound baseline)",
+        None, trainer="bc", uses_expert_actions=True,
     ),
 }

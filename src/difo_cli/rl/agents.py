@@ -58,16 +58,29 @@ class PPOConfig(BaseModel):
     disc_buffer_size: Annotated[int, Field(gt=0)] = 10_000
 
 
-RLConfig = Annotated[SACConfig | PPOConfig, Field(discriminator="algo")]
+class SupervisedPolicyConfig(BaseModel):
+    """No RL: a Gaussian MLP policy (SB3's ``ActorCriticPolicy``, as PPO's) fitted by the
+    method itself (BC, BCO). ``n_envs`` is how many envs BCO collects its own data with."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    algo: Literal["supervised"] = "supervised"
+    net_arch: list[Annotated[int, Field(gt=0)]] = [256, 256, 256]
+    n_envs: Annotated[int, Field(gt=0)] = 8
+
+
+RLConfig = Annotated[SACConfig | PPOConfig | SupervisedPolicyConfig, Field(discriminator="algo")]
 
 
 def build_agent(
-    config: SACConfig | PPOConfig, venv: VecEnv, seed: int, device: str,
+    config: SACConfig | PPOConfig | SupervisedPolicyConfig, venv: VecEnv, seed: int, device: str,
     replay_buffer_class: type[ReplayBuffer] = ReplayBuffer,
 ) -> SAC | PPO:
     """An SB3 agent that logs nowhere (difo writes its own metrics).
 
-    ``replay_buffer_class`` is SAC's; PPO gets its rewards from the env it is given.
+    ``replay_buffer_class`` is SAC's; PPO gets its rewards from the env it is given. A
+    supervised policy is hosted by a PPO object that is never asked to learn, for its
+    ``predict`` and its policy class.
     """
     # Fused Adam: one kernel per step instead of one per parameter tensor (CPU and CUDA).
     kwargs: dict[str, Any] = {"net_arch": list(config.net_arch), "optimizer_kwargs": {"fused": True}}
@@ -81,6 +94,9 @@ def build_agent(
             replay_buffer_class=replay_buffer_class, policy_kwargs=kwargs, seed=seed,
             device=device, verbose=0,
         )
+    elif isinstance(config, SupervisedPolicyConfig):
+        agent = PPO("MlpPolicy", venv, n_steps=2, batch_size=2, policy_kwargs=kwargs,
+                    seed=seed, device=device, verbose=0)
     else:
         agent = PPO(
             "MlpPolicy", venv, learning_rate=config.lr, n_steps=config.n_steps,

@@ -1,0 +1,203 @@
+"""BCO(α): behavioural cloning from observation (Torabi et al., IJCAI 2018).
+
+State-only: the expert's actions are never read. Each iteration
+
+1. the current stochastic policy collects n_new = ⌈α·|expert transitions|⌉ transitions of its
+   own (at least one step per env; the randomly initialised policy in the first iteration);
+2. an inverse dynamics model I(s, s') → a, an MLP of width ``inverse_hidden``, is trained by
+   MSE on *all* the agent's transitions so far, for ``inverse_steps`` steps (n_new when unset);
+3. I labels every expert pair, â = I(s_E, s'_E), and the policy is fitted by BC on (s_E, â)
+   for ``bc_batches`` batches (n_new when unset), with BC's loss (``methods/bc.py``);
+
+until ``budget.env_steps`` transitions have been collected.
+
+Where this differs from the authors' code (official notes §3.4), on purpose: n_new stays
+α·|expert| in every iteration (theirs is overwritten by the whole-episode count of the first
+one, so α stops mattering); the configured inverse width is honoured (theirs is always 64);
+its RNG follows the run seed. The inverse model's inputs are the frozen expert-range map of
+s and s' (as the discriminators'), and it is trained on the actions the env received (clipped
+to the action space), which are the ones an expert's transitions can reveal.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Annotated, ClassVar, Literal
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from pydantic import BaseModel, ConfigDict, Field
+from torch import nn
+
+from difo_cli.methods.base import StateNormalizer, mlp
+from difo_cli.methods.bc import BCFitter
+from difo_cli.methods.recording import ProgressFn, Recorder, mean_or_nan
+from difo_cli.rl.agents import build_agent, make_vec_env
+from difo_cli.rl.evaluation import EvalResult
+
+if TYPE_CHECKING:  # run-time imports would cycle: recipes → method registry → this module
+    from difo_cli.data import DemoSet
+    from difo_cli.envs.registry import TaskSpec
+    from difo_cli.recipes import Recipe
+    from difo_cli.runs import RunDir
+
+
+class BCOConfig(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    budget_unit: ClassVar[str] = "env_steps"
+    rl_algos: ClassVar[tuple[str, ...]] = ("supervised",)
+
+    name: Literal["bco"] = "bco"
+    alpha: Annotated[float, Field(gt=0)] = Field(
+        default=1.0, description="New agent transitions per iteration, as a fraction of the expert's."
+    )
+    inverse_hidden: list[Annotated[int, Field(gt=0)]] = [64, 64]
+    inverse_lr: Annotated[float, Field(gt=0)] = 1e-4
+    inverse_batch_size: Annotated[int, Field(gt=0)] = 32
+    inverse_steps: Annotated[int, Field(gt=0)] | None = None
+    buffer_size: Annotated[int, Field(gt=0)] = 1_000_000
+    lr: Annotated[float, Field(gt=0)] = 3e-4
+    batch_size: Annotated[int, Field(gt=0)] = 128
+    bc_batches: Annotated[int, Field(gt=0)] | None = None
+    ent_weight: Annotated[float, Field(ge=0)] = 1e-4
+    l2_weight: Annotated[float, Field(ge=0)] = 1e-3
+
+
+class InverseDynamics(nn.Module):
+    """I(s, s') → a on expert-range-normalised states."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: list[int], normalizer: StateNormalizer) -> None:
+        super().__init__()
+        self.normalizer = normalizer
+        self.net = mlp(2 * obs_dim, hidden, act_dim)
+
+    def forward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        return self.net(torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=-1))
+
+
+class AgentTransitionBuffer:
+    """The agent's own (s, a, s') in a ring of ``capacity`` rows, on ``device``."""
+
+    def __init__(self, capacity: int, obs_dim: int, act_dim: int, device: str) -> None:
+        self.obs = torch.zeros(capacity, obs_dim, device=device)
+        self.acts = torch.zeros(capacity, act_dim, device=device)
+        self.next_obs = torch.zeros(capacity, obs_dim, device=device)
+        self.capacity, self.pos, self.full = capacity, 0, False
+
+    def add(self, obs: np.ndarray, acts: np.ndarray, next_obs: np.ndarray) -> None:
+        idx = (self.pos + torch.arange(len(obs))) % self.capacity
+        for store, rows in ((self.obs, obs), (self.acts, acts), (self.next_obs, next_obs)):
+            store[idx.to(store.device)] = torch.as_tensor(rows, dtype=torch.float32, device=store.device)
+        self.full = self.full or self.pos + len(obs) >= self.capacity
+        self.pos = (self.pos + len(obs)) % self.capacity
+
+    def size(self) -> int:
+        return self.capacity if self.full else self.pos
+
+
+def fit_inverse_dynamics(
+    model: InverseDynamics, optimizer: torch.optim.Optimizer, buffer: AgentTransitionBuffer,
+    n_steps: int, batch_size: int, generator: torch.Generator,
+) -> float:
+    """``n_steps`` MSE steps on uniform minibatches of the buffer; the mean loss."""
+    total = 0.0
+    for _ in range(n_steps):
+        idx = torch.randint(0, buffer.size(), (batch_size,), generator=generator).to(buffer.obs.device)
+        loss = F.mse_loss(model(buffer.obs[idx], buffer.next_obs[idx]), buffer.acts[idx])
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        total += loss.item()
+    return total / max(n_steps, 1)
+
+
+def r2_score(pred: torch.Tensor, target: torch.Tensor) -> float:
+    """Coefficient of determination over all action dimensions together."""
+    residual = (pred - target).pow(2).sum()
+    spread = (target - target.mean(dim=0)).pow(2).sum()
+    return float(1 - residual / spread.clamp_min(1e-12))
+
+
+class BCOTrainer:
+    def __init__(
+        self, recipe: Recipe, task: TaskSpec, demos: DemoSet, seed: int, device: str,
+        run: RunDir | None = None, progress: ProgressFn | None = None,
+    ) -> None:
+        if not isinstance(recipe.method, BCOConfig) or recipe.budget.env_steps is None:
+            raise ValueError("BCOTrainer needs a bco recipe with budget.env_steps")
+        self.config, self.total_steps = recipe.method, recipe.budget.env_steps
+        self.venv = make_vec_env(task, recipe.rl.n_envs, seed)
+        self.agent = build_agent(recipe.rl, self.venv, seed, device)
+        pairs = demos.obs_pairs()
+        self.expert_obs = torch.as_tensor(pairs.obs, device=device)
+        self.expert_next_obs = torch.as_tensor(pairs.next_obs, device=device)
+        obs_dim = int(np.prod(demos.obs_shape))
+        act_dim = int(np.prod(self.venv.action_space.shape or (1,)))
+        self.inverse = InverseDynamics(obs_dim, act_dim, list(self.config.inverse_hidden),
+                                       StateNormalizer.from_pairs(pairs)).to(device)
+        self.inverse_optimizer = torch.optim.Adam(self.inverse.parameters(), lr=self.config.inverse_lr,
+                                                  fused=True)
+        self.buffer = AgentTransitionBuffer(min(self.config.buffer_size, self.total_steps + recipe.rl.n_envs),
+                                            obs_dim, act_dim, device)
+        self.fitter = BCFitter(self.agent.policy, self.config.lr, self.config.ent_weight,  # type: ignore[arg-type]
+                               self.config.l2_weight)
+        self.generator = torch.Generator().manual_seed(seed)
+        self.n_envs = recipe.rl.n_envs
+        self.steps_per_env = max(1, math.ceil(self.config.alpha * len(pairs.obs) / self.n_envs))
+        self.recorder = Recorder(recipe, task, seed, run, progress, self.total_steps)
+        self.episode_returns: list[float] = []
+        self.episode_successes: list[float] = []
+        self._obs = self.venv.reset()
+
+    def collect(self, n_steps_per_env: int) -> None:
+        """Roll out the stochastic policy; s' of a finished episode is its terminal observation."""
+        for _ in range(n_steps_per_env):
+            acts, _ = self.agent.policy.predict(self._obs, deterministic=False)  # type: ignore[arg-type]
+            new_obs, _, dones, infos = self.venv.step(acts)
+            next_obs = np.array(new_obs, np.float32, copy=True)
+            for i in np.flatnonzero(dones):
+                next_obs[i] = infos[i]["terminal_observation"]
+                self.episode_returns.append(float(infos[i]["episode"]["r"]))
+                if "is_success" in infos[i]:
+                    self.episode_successes.append(float(infos[i]["is_success"]))
+            self.buffer.add(np.asarray(self._obs), np.asarray(acts).reshape(len(acts), -1), next_obs)
+            self._obs = new_obs
+
+    def iteration(self) -> dict[str, float]:
+        """Collect, refit the inverse model, relabel the expert, refit the policy."""
+        n_new = self.steps_per_env * self.n_envs
+        self.collect(self.steps_per_env)
+        inverse_loss = fit_inverse_dynamics(
+            self.inverse, self.inverse_optimizer, self.buffer, self.config.inverse_steps or n_new,
+            self.config.inverse_batch_size, self.generator,
+        )
+        with torch.no_grad():
+            inferred = self.inverse(self.expert_obs, self.expert_next_obs)
+        stats = self.fitter.fit(self.expert_obs, inferred, self.config.bc_batches or n_new,
+                                self.config.batch_size, self.generator)
+        return {"bco/inverse_loss": inverse_loss, "bco/buffer_size": float(self.buffer.size()), **stats}
+
+    def learn(self) -> EvalResult:
+        rec, steps, iterations = self.recorder, 0, 0
+        result: EvalResult | None = None
+        while steps < self.total_steps:
+            stats = self.iteration()
+            steps, iterations = steps + self.steps_per_env * self.n_envs, iterations + 1
+            done = steps >= self.total_steps
+            train = (mean_or_nan(self.episode_successes[-100:]), mean_or_nan(self.episode_returns[-100:]))
+            if rec.log_due(steps) or done:
+                rec.write_metrics(steps, {"train/success_rate": train[0], "train/return_mean": train[1],
+                                          "train/episodes": len(self.episode_returns),
+                                          "bco/iterations": iterations, **stats})
+            if rec.eval_due(steps) or done:
+                result = rec.evaluate(self.agent, steps, {"policy": self.agent.policy,
+                                                          "inverse_dynamics": self.inverse})
+            rec.report(steps, *train)
+        if result is None:
+            raise RuntimeError("budget.env_steps must be positive")
+        return result
+
+    def close(self) -> None:
+        self.venv.close()
+        self.recorder.close()

@@ -1,0 +1,117 @@
+"""What every trainer records the same way: metrics rows, evaluations, best/last checkpoints
+and progress reports, so the adversarial loop, BCO and BC write identical run directories."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.vec_env import VecEnv
+from torch import nn
+
+from difo_cli.rl.agents import make_vec_env
+from difo_cli.rl.evaluation import EvalResult, evaluate
+
+if TYPE_CHECKING:  # run-time imports would cycle: recipes → method registry → trainers
+    from difo_cli.envs.registry import TaskSpec
+    from difo_cli.recipes import Recipe
+    from difo_cli.runs import RunDir
+
+EVAL_SEED_OFFSET = 1_000_003
+
+
+class Progress(NamedTuple):
+    """One progress report; ``unit`` is what ``steps`` counts (env steps, or BC's batches)."""
+
+    steps: int
+    total_steps: int
+    steps_per_s: float
+    train_success_rate: float
+    train_return_mean: float
+    last_eval: EvalResult | None
+    unit: str = "env steps"
+
+
+ProgressFn = Callable[[Progress], None]
+
+
+def mean_or_nan(values: Iterable[float]) -> float:
+    values = list(values)
+    return float(np.mean(values)) if values else float("nan")
+
+
+class Recorder:
+    """Writes a trainer's run directory (nothing when ``run`` is None) and reports progress.
+
+    Evaluation runs on its own envs, seeded apart from the training envs; after each one the
+    ``last`` checkpoint is written and, when the task's metric improved, ``best``.
+    """
+
+    def __init__(self, recipe: Recipe, task: TaskSpec, seed: int, run: RunDir | None,
+                 progress: ProgressFn | None, total_steps: int, unit: str = "env steps") -> None:
+        self.recipe, self.task, self.run, self.progress = recipe, task, run, progress
+        self.total_steps, self.unit = total_steps, unit
+        self.eval_venv: VecEnv = make_vec_env(task, min(recipe.eval.episodes, 10), seed + EVAL_SEED_OFFSET)
+        self.start = time.perf_counter()
+        self.best_metric = -math.inf
+        self.last_eval: EvalResult | None = None
+        self.last_eval_step = -1
+        self.last_log_step = -1
+        self.next_log = recipe.log_every
+        self.next_eval = recipe.eval.every
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def steps_per_s(self, steps: int) -> float:
+        return steps / max(self.elapsed(), 1e-9)
+
+    def log_due(self, steps: int) -> bool:
+        return steps >= self.next_log
+
+    def eval_due(self, steps: int) -> bool:
+        return steps >= self.next_eval
+
+    def write_metrics(self, steps: int, row: dict[str, Any]) -> None:
+        """Append ``row`` under ``steps`` (with wall time) and schedule the next log."""
+        self.last_log_step = steps
+        while self.next_log <= steps:
+            self.next_log += self.recipe.log_every
+        if self.run is not None:
+            key = "env_steps" if self.unit == "env steps" else "batches"
+            self.run.append_metrics({key: steps, "wall_s": self.elapsed(),
+                                     "train/steps_per_s": self.steps_per_s(steps), **row})
+
+    def evaluate(self, agent: BaseAlgorithm, steps: int, modules: dict[str, nn.Module],
+                 state: dict[str, Any] | None = None) -> EvalResult:
+        """Evaluate ``agent``, record it, checkpoint ``modules`` (each as ``<name>.pt``)."""
+        result = evaluate(agent, self.eval_venv, self.recipe.eval.episodes, self.recipe.eval.deterministic)
+        self.last_eval, self.last_eval_step = result, steps
+        while self.next_eval <= steps:
+            self.next_eval += self.recipe.eval.every
+        if self.run is None:
+            return result
+        key = "env_steps" if self.unit == "env steps" else "batches"
+        self.run.append_eval({**result._asdict(), key: steps, "wall_s": self.elapsed()})
+        trainer_state = {key: steps, "eval": result._asdict(), **(state or {})}
+        state_dicts = {name: module.state_dict() for name, module in modules.items()}
+        self.run.save_checkpoint("last", state_dicts, trainer_state)
+        metric = result.success_rate if self.task.metric == "success" else result.return_mean
+        if metric > self.best_metric:
+            self.best_metric = metric
+            self.run.save_checkpoint("best", state_dicts, trainer_state)
+        self.run.log(f"eval at {steps} {self.unit}: return {result.return_mean:.3f} "
+                     f"success {result.success_rate:.3f}")
+        return result
+
+    def report(self, steps: int, train_success_rate: float, train_return_mean: float) -> None:
+        if self.progress is not None:
+            self.progress(Progress(steps, self.total_steps, self.steps_per_s(steps), train_success_rate,
+                                   train_return_mean, self.last_eval, self.unit))
+
+    def close(self) -> None:
+        self.eval_venv.close()
