@@ -49,7 +49,9 @@ def command(args: argparse.Namespace, method: str, seed: int) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> None:
-    todo = [(m, s) for s in args.seeds for m in args.methods if not finished(args.runs, args.task, m, s)]
+    skip = {(m, int(s)) for m, s in (x.split(":") for x in args.exclude or [])}
+    todo = [(m, s) for s in args.seeds for m in args.methods
+            if (m, s) not in skip and not finished(args.runs, args.task, m, s)]
     print(f"{len(todo)} runs to do, {args.jobs} at a time", flush=True)
     active: list[tuple[str, int, subprocess.Popen[bytes], float]] = []
     logs = args.runs / "logs"
@@ -145,6 +147,8 @@ def main(argv: Sequence[str] | None = None) -> None:
             p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
             p.add_argument("--jobs", type=int, default=2)
             p.add_argument("--set-for", nargs=2, action="append", metavar=("METHOD", "KEY=VALUE"))
+            p.add_argument("--exclude", nargs="+", metavar="METHOD:SEED",
+                           help="pairs to leave out (e.g. one already running elsewhere)")
         else:
             p.add_argument("--csv", type=Path)
             p.add_argument("--plot", type=Path)

@@ -132,7 +132,11 @@ def test_tasks_and_methods_list() -> None:
     code, out = invoke("tasks")
     assert code == 0 and "pointmaze" in out and "sine" in out
     code, out = invoke("methods")
-    assert code == 0 and "difo" in out
+    assert code == 0
+    names = [line.split("│")[1].strip() for line in out.splitlines() if line.count("│") == 4]
+    assert [n for n in names if n] == ["difo", "difo-na", "difo-uncond", "gaifo", "waifo", "airlfo",
+                                       "bco", "bc"]
+    assert "yes (privileged)" in out and out.count("yes (privileged)") == 1
 
 
 def test_train_collects_missing_demos_when_asked(tmp_path: Path) -> None:

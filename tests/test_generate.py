@@ -91,3 +91,11 @@ def test_reward_stability_table(datasets_root: Path, tmp_path: Path) -> None:
     rows = reward_stability(RunDir(run), "best", datasets_root, [1, 10], 20, 64, 0)
     (_, paired_1, indep_1), (_, paired_10, indep_10) = rows
     assert indep_10 < indep_1 and paired_10 < paired_1  # more samples, steadier reward
+
+
+def test_plot_reward_needs_a_discriminator_method(datasets_root: Path, tmp_path: Path) -> None:
+    run = train_smoke("sine-bc", datasets_root, tmp_path)
+    result = runner.invoke(app, ["plot-reward", str(run), "--out", str(tmp_path / "r.png"),
+                                 "--datasets", str(datasets_root)])
+    assert result.exit_code == 2
+    assert "method bc learns no reward or discriminator" in " ".join(result.output.split())

@@ -1,4 +1,4 @@
-"""DIFO learns: on Sine, the shipped recipe moves the policy onto the expert curve."""
+"""Methods learn: DIFO moves the Sine policy onto the expert curve; BC solves the U-maze."""
 
 from pathlib import Path
 
@@ -26,3 +26,11 @@ def test_difo_policy_lands_on_the_sine_curve(tmp_path: Path) -> None:
     standing_still = curve_error(np.zeros_like(s), s)
     assert learned < 0.5 * random_policy, (learned, random_policy)
     assert learned < 0.6 * standing_still, (learned, standing_still)
+
+
+def test_bc_solves_pointmaze_umaze_from_the_shipped_demos(tmp_path: Path) -> None:
+    """BC (privileged) on 60 U-maze expert episodes: 1,500 batches reach the goal."""
+    recipe = recipes.load(ROOT / "recipes" / "pointmaze-umaze" / "bc.yaml",
+                          ["budget.batches=1500", "eval.every=100000", "eval.episodes=10", "device=cpu"])
+    _, result = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    assert result.n_episodes == 10 and result.success_rate >= 0.8, result

@@ -13,6 +13,7 @@ method:
 rl:
   algo: supervised
   net_arch: [256, 256, 256]
+  activation: relu
 budget: {batches: 100000}
 eval: {every: 5000, episodes: 20}
 log_every: 1000

@@ -17,6 +17,7 @@ method:
 rl:
   algo: supervised
   net_arch: [256, 256, 256]
+  activation: relu
   n_envs: 8
 budget: {env_steps: 300000}
 eval: {every: 10000, episodes: 20}

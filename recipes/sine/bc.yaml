@@ -13,6 +13,7 @@ method:
 rl:
   algo: supervised
   net_arch: [64, 64]
+  activation: relu
 budget: {batches: 20000}
 eval: {every: 2000, episodes: 400}
 log_every: 1000

@@ -17,6 +17,7 @@ method:
 rl:
   algo: supervised
   net_arch: [64, 64]
+  activation: relu
   n_envs: 8
 budget: {env_steps: 64000}
 eval: {every: 4000, episodes: 400}

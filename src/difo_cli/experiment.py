@@ -192,6 +192,9 @@ def load_discriminator(
     ``overrides`` change method settings that do not touch the weights (e.g. reward samples).
     """
     recipe = run.recipe()
+    if METHODS[recipe.method.name].discriminator_cls is None:
+        raise RunError(f"{run.path}: method {recipe.method.name} learns no reward or discriminator; "
+                       "give a run of a discriminator method (difo, gaifo, …)")
     weights = run.checkpoint_file(checkpoint, "discriminator.pt")
     task, demos = load_task_demos(recipe, datasets_root)
     config = recipe.method.model_copy(update=overrides or {})

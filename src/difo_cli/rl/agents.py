@@ -9,6 +9,7 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor
+from torch import nn
 
 from difo_cli.envs.registry import TaskSpec, env_factory
 
@@ -66,6 +67,9 @@ class SupervisedPolicyConfig(BaseModel):
 
     algo: Literal["supervised"] = "supervised"
     net_arch: list[Annotated[int, Field(gt=0)]] = [256, 256, 256]
+    activation: Literal["tanh", "relu"] = Field(
+        default="tanh", description="Hidden activation (SB3's default tanh; the paper's PointMaze uses relu)."
+    )
     n_envs: Annotated[int, Field(gt=0)] = 8
 
 
@@ -95,6 +99,7 @@ def build_agent(
             device=device, verbose=0,
         )
     elif isinstance(config, SupervisedPolicyConfig):
+        kwargs["activation_fn"] = {"tanh": nn.Tanh, "relu": nn.ReLU}[config.activation]
         agent = PPO("MlpPolicy", venv, n_steps=2, batch_size=2, policy_kwargs=kwargs,
                     seed=seed, device=device, verbose=0)
     else:
