@@ -103,10 +103,13 @@ def test_difo_na_pretrains_then_freezes(datasets_root: Path) -> None:
     trainer = make_trainer(recipe, task, demos, 0, "cpu", None, None)
     assert isinstance(trainer, AdversarialTrainer) and trainer.agent_transitions is None
     try:
-        assert not any(p.requires_grad for p in trainer.discriminator.parameters())
-        before = [p.clone() for p in trainer.discriminator.parameters()]
+        initial = [p.clone() for p in trainer.discriminator.parameters()]
         trainer.learn()
-        assert all(torch.equal(a, b) for a, b in zip(before, trainer.discriminator.parameters(), strict=True))
+        params = list(trainer.discriminator.parameters())
+        assert not any(p.requires_grad for p in params)
+        assert not all(torch.equal(a, b) for a, b in zip(initial, params, strict=True))
+        steps = {int(s["step"]) for s in trainer.disc_optimizer.state.values()}
+        assert steps == {30}  # the pre-training steps, and none during RL
     finally:
         trainer.close()
 

@@ -92,7 +92,6 @@ class AdversarialTrainer:
         self.agent_transitions: AgentTransitions | None = None
         self.reward_source: Any
         if isinstance(discriminator, FrozenReward):
-            self.pretrain(discriminator)
             venv = self.reward_source = LearnedRewardVecEnv(venv, self.reward, 1, device)
             if discriminator.normalize_reward:
                 venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=rl.gamma)
@@ -139,6 +138,7 @@ class AdversarialTrainer:
                 n = step % self.recipe.log_every or self.recipe.log_every
                 self.recorder.write_metrics(0, {"pretrain/steps": step,
                                                 **{k: v / n for k, v in sums.items()}})
+                self.recorder.report(0, float("nan"), float("nan"))
                 sums.clear()
         self.discriminator.requires_grad_(False)
         self.recorder.last_log_step = -1
@@ -164,6 +164,8 @@ class AdversarialTrainer:
 
     def learn(self) -> EvalResult:
         """Train for the recipe's budget; evaluate every ``eval.every`` steps and at the end."""
+        if isinstance(self.discriminator, FrozenReward):
+            self.pretrain(self.discriminator)
         callback = _RoundCallback(self)
         self.agent.learn(total_timesteps=self.total_steps, callback=callback,
                          log_interval=None)  # type: ignore[arg-type]
