@@ -34,6 +34,7 @@ class TaskSpec:
     obs_keys: tuple[str, ...] | None = None
     success_key: str | None = None
     sticky_success: bool = False
+    success_item: str | None = None
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
 
     @property
@@ -74,6 +75,24 @@ TASKS: dict[str, TaskSpec] = {
             success_key="success",
             description="PointMaze U-maze (CPU-sized variant), success at step 300",
         ),
+        TaskSpec(
+            # Official notes §4.1: stock FetchPushDense (v2 in the paper, v4 here, same layout);
+            # the env's own is_success (block within 5 cm of the goal) read at step 50, not sticky.
+            name="fetchpush", env_id="FetchPushDense-v4", horizon=50, obs_dim=31,
+            metric="success", expert="fetchpush", n_demos=50, obs_keys=_GOAL_KEYS,
+            success_key="is_success",
+            description="FetchPush, 31-d state, success = block within 5 cm of the goal at step 50",
+        ),
+        TaskSpec(
+            # Official notes §4.2 (FrankaKitchenCustom-v1): microwave only, completed tasks
+            # removed, no termination on completion, object noise 0 (robot noise kept), 60 steps.
+            name="microwave", env_id="FrankaKitchen-v1", horizon=60, obs_dim=59,
+            metric="success", expert="microwave", n_demos=5, obs_keys=("observation",),
+            success_key="step_task_completions", success_item="microwave", sticky_success=True,
+            env_kwargs={"tasks_to_complete": ["microwave"], "terminate_on_tasks_completed": False,
+                        "remove_task_when_completed": True, "object_noise_ratio": 0.0},
+            description="Franka Kitchen microwave, 59-d state, success = door opened at any step",
+        ),
     ]
 }
 
@@ -113,7 +132,7 @@ def make_env(spec: TaskSpec, render_mode: str | None = None) -> gym.Env[np.ndarr
     )
     env = FlattenDictObs(env, spec.obs_keys) if spec.obs_keys else Float32Obs(env)
     if spec.success_key:
-        env = SuccessInfo(env, spec.success_key, sticky=spec.sticky_success)
+        env = SuccessInfo(env, spec.success_key, sticky=spec.sticky_success, item=spec.success_item)
     return env
 
 

@@ -48,12 +48,15 @@ class SuccessInfo(gym.Wrapper[np.ndarray, Any, np.ndarray, Any]):
     """Expose the task's success flag as ``info['is_success']``, which SB3 reads at episode end.
 
     ``sticky`` keeps it True once reached (success at any step) instead of reading the
-    current step (success at the final step).
+    current step (success at the final step). With ``item``, ``info[key]`` is a collection and
+    success means ``item`` is in it (FrankaKitchen lists the tasks completed at each step).
     """
 
-    def __init__(self, env: gym.Env[Any, Any], key: str, sticky: bool = False) -> None:
+    def __init__(
+        self, env: gym.Env[Any, Any], key: str, sticky: bool = False, item: str | None = None,
+    ) -> None:
         super().__init__(env)
-        self.key, self.sticky = key, sticky
+        self.key, self.sticky, self.item = key, sticky, item
         self._reached = False
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
@@ -62,7 +65,8 @@ class SuccessInfo(gym.Wrapper[np.ndarray, Any, np.ndarray, Any]):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         obs, rew, term, trunc, info = self.env.step(action)
-        now = bool(info.get(self.key, False))
+        value = info.get(self.key, ())
+        now = self.item in value if self.item is not None else bool(value)
         self._reached = self._reached or now
         info["is_success"] = self._reached if self.sticky else now
         return obs, float(rew), term, trunc, info

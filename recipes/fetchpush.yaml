@@ -1,0 +1,1 @@
+fetchpush/difo.yaml

@@ -1,0 +1,30 @@
+# AIRLfO on FetchPush with the paper's settings (appendix Table 7, official notes §3.2, §5.3: no
+# FetchPush override), 1.5M env steps.
+format_version: 1
+name: fetchpush-airlfo
+task: fetchpush
+demos: {dataset: difo/fetchpush/expert-v0, n_trajectories: 50}
+method:
+  name: airlfo
+  hidden: [128, 128, 128, 128, 128]
+  potential_hidden: [128, 128]
+  gamma: 0.99
+  disc_lr: 1.0e-4
+  batch_size: 64
+  n_disc_updates_per_round: 8
+rl:
+  algo: sac
+  lr: 3.0e-4
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+  buffer_size: 1000000
+  learning_starts: 100
+  net_arch: [256, 256, 256]
+  n_envs: 8
+  train_freq: 8
+  gradient_steps: 8
+budget: {env_steps: 1500000}
+eval: {every: 10000, episodes: 20}
+seeds: [0, 1, 2, 3, 4]
+device: auto

@@ -1,0 +1,36 @@
+# DIFO-Uncond (joint diffusion over (s, s'), BCE only, one logit scale of 1) on FetchPush; emb_dim
+# 128 as the paper's appendix table (the authors' code uses 4·2D = 248), 1.5M env steps.
+format_version: 1
+name: fetchpush-difo-uncond
+task: fetchpush
+demos: {dataset: difo/fetchpush/expert-v0, n_trajectories: 50}
+method:
+  name: difo-uncond
+  bce_weight: 1.0
+  mse_weight: 0.0
+  logit_scale: 1
+  emb_dim: 128
+  units: [256, 256, 256]
+  n_timesteps: 1000
+  reward_t_range: [250, 750]
+  n_reward_samples: 1
+  paired_noise: true
+  disc_lr: 1.0e-4
+  batch_size: 64
+  n_disc_updates_per_round: 8
+rl:
+  algo: sac
+  lr: 3.0e-4
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+  buffer_size: 1000000
+  learning_starts: 100
+  net_arch: [256, 256, 256]
+  n_envs: 8
+  train_freq: 8
+  gradient_steps: 8
+budget: {env_steps: 1500000}
+eval: {every: 10000, episodes: 20}
+seeds: [0, 1, 2, 3, 4]
+device: auto

@@ -1,0 +1,1 @@
+microwave/difo.yaml

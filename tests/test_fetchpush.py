@@ -1,0 +1,102 @@
+"""FetchPush: the paper's 31-d layout and 50-step horizon, success read at the last step, the
+scripted pusher succeeds, DIFO trains on it, and the shipped demos are what `difo collect` makes."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from difo_cli import data, recipes
+from difo_cli.envs.collect import collect
+from difo_cli.envs.experts.fetchpush import BLOCK, GOAL, GRIP, FetchPushExpert
+from difo_cli.envs.registry import get_task, make_env
+from difo_cli.experiment import train
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = get_task("fetchpush")
+THRESHOLD = 0.05  # the env's distance_threshold: block within 5 cm of the goal
+
+
+def block_to_goal(obs: np.ndarray) -> float:
+    return float(np.linalg.norm(obs[28:31] - obs[25:28]))  # achieved_goal vs desired_goal
+
+
+def test_layout_and_fixed_horizon() -> None:
+    env = make_env(SPEC)
+    obs, _ = env.reset(seed=2)
+    inner = env.unwrapped
+    site = inner._utils.get_site_xpos  # type: ignore[attr-defined]
+    assert obs.shape == (31,) and env.spec is not None and env.spec.max_episode_steps == 50
+    np.testing.assert_allclose(obs[GRIP], site(inner.model, inner.data, "robot0:grip"), atol=1e-6)
+    np.testing.assert_allclose(obs[BLOCK], site(inner.model, inner.data, "object0"), atol=1e-6)
+    np.testing.assert_allclose(obs[6:9], obs[BLOCK] - obs[GRIP], atol=1e-6)  # object_rel_pos
+    np.testing.assert_allclose(obs[GOAL], inner.goal, atol=1e-6)  # desired_goal
+    np.testing.assert_allclose(obs[28:31], obs[BLOCK])  # achieved_goal is the block
+    steps, done = 0, False
+    while not done:
+        _, _, term, trunc, info = env.step(np.zeros(4, np.float32))
+        steps += 1
+        done = term or trunc
+    assert steps == 50 and trunc and not term and info["is_success"] is False
+    env.close()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_expert_succeeds_and_success_is_the_current_step(seed: int) -> None:
+    env = make_env(SPEC)
+    expert = FetchPushExpert(env, np.random.default_rng(seed))
+    obs, _ = env.reset(seed=seed)
+    expert.reset()
+    done = False
+    while not done:
+        obs, _, term, trunc, info = env.step(expert.act(obs))
+        assert info["is_success"] == (block_to_goal(obs) < THRESHOLD)  # every step, not sticky
+        done = term or trunc
+    assert info["is_success"] is True
+    env.close()
+
+
+def test_success_is_read_at_the_last_step_not_any_step() -> None:
+    """Push the block to the goal, then on past it: an earlier success does not count."""
+    env = make_env(SPEC)
+    expert = FetchPushExpert(env, np.random.default_rng(1), action_noise=0.0)
+    obs, _ = env.reset(seed=1)
+    expert.reset()
+    reached, done = False, False
+    while not done:
+        if reached:  # keep pushing: move the gripper towards the block at full speed
+            ahead = obs[BLOCK][:2] - obs[GRIP][:2]
+            act = np.array([*(ahead / np.linalg.norm(ahead)), 0.0, -1.0], np.float32)
+        else:
+            act = expert.act(obs)
+        obs, _, term, trunc, info = env.step(act)
+        reached = reached or info["is_success"]
+        done = term or trunc
+    assert reached and info["is_success"] is False and block_to_goal(obs) >= THRESHOLD
+    env.close()
+
+
+def test_one_difo_round_on_fetchpush(tmp_path: Path) -> None:
+    recipe = recipes.load(ROOT / "recipes" / "smoke" / "fetchpush-difo.yaml")
+    run, result = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
+    rows = run.metrics()
+    assert any("disc/loss" in row for row in rows) and rows[-1]["env_steps"] >= 640
+    assert (run.path / "checkpoints/best/discriminator.pt").is_file()
+
+
+def test_shipped_demos_load_match_their_metadata_and_recollect() -> None:
+    demos = data.load_demos(SPEC.dataset_id, ROOT / "datasets", SPEC.flatten, hint=SPEC.collect_command)
+    meta = demos.metadata
+    assert (meta["task"], meta["env_id"], meta["expert"]) == ("fetchpush", SPEC.env_id, "fetchpush")
+    assert len(demos.trajectories) == SPEC.n_demos and meta["n_attempted"] >= 50
+    assert meta["measured_success"] == pytest.approx(1 - meta["n_dropped"] / meta["n_attempted"])
+    assert meta["measured_success"] >= 0.9
+    for traj in demos.trajectories:
+        assert traj.obs.shape == (51, 31) and traj.acts is not None and traj.acts.shape == (50, 4)
+        assert traj.success and not traj.terminal and block_to_goal(traj.obs[-1]) < THRESHOLD
+    again = collect(SPEC, len(demos.trajectories), int(meta["seed"]), "pytest")
+    assert again.n_attempted == meta["n_attempted"]
+    assert again.demos.metadata["measured_success"] == meta["measured_success"]
+    for shipped, fresh in zip(demos.trajectories, again.demos.trajectories, strict=True):
+        np.testing.assert_allclose(shipped.obs, fresh.obs, atol=1e-5)
