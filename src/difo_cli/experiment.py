@@ -71,6 +71,9 @@ def train(
     device = resolve_device(recipe.device)
     if recipe.torch_threads:
         torch.set_num_threads(recipe.torch_threads)
+    # Weights that L2 decay or tiny gradients push below 1e-38 become subnormal, and CPU matmuls
+    # on them run several times slower (BCO's policy slowed 2× within 20 iterations); flush them.
+    torch.set_flush_denormal(True)
     task, demos = load_task_demos(recipe, datasets_root)
     run = RunDir.create(runs_root, recipe, seed, command, device)
     run.update_meta(demos={"dataset": recipe.demos.dataset, "n_trajectories": len(demos.trajectories),

@@ -9,6 +9,7 @@ import numpy as np
 
 from difo_cli.data import DemoSet, Trajectory
 from difo_cli.envs import sine
+from difo_cli.envs.experts.door import DoorExpert
 from difo_cli.envs.experts.fetchpush import FetchPushExpert
 from difo_cli.envs.experts.microwave import MicrowaveExpert
 from difo_cli.envs.experts.pointmaze import PointMazeExpert
@@ -16,7 +17,8 @@ from difo_cli.envs.registry import TaskSpec, make_env
 from difo_cli.versions import package_versions
 
 MIN_MEASURED_EPISODES = 50
-EXPERTS = {"pointmaze": PointMazeExpert, "fetchpush": FetchPushExpert, "microwave": MicrowaveExpert}
+EXPERTS = {"pointmaze": PointMazeExpert, "fetchpush": FetchPushExpert, "microwave": MicrowaveExpert,
+           "door": DoorExpert}
 
 
 class CollectResult(NamedTuple):

@@ -15,7 +15,16 @@ from typing import Any, Literal
 import gymnasium as gym
 import numpy as np
 
-from difo_cli.envs.wrappers import FlattenDictObs, Float32Obs, SuccessInfo, flatten_obs
+from difo_cli.envs.wrappers import (
+    FlattenDictObs,
+    Float32Obs,
+    InfoContains,
+    InfoFlag,
+    ObsAtLeast,
+    SuccessInfo,
+    SuccessReader,
+    flatten_obs,
+)
 from difo_cli.errors import TaskError
 
 _GOAL_KEYS = ("observation", "desired_goal", "achieved_goal")
@@ -32,9 +41,8 @@ class TaskSpec:
     expert: str
     n_demos: int
     obs_keys: tuple[str, ...] | None = None
-    success_key: str | None = None
+    success: SuccessReader | None = None
     sticky_success: bool = False
-    success_item: str | None = None
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
 
     @property
@@ -66,13 +74,13 @@ TASKS: dict[str, TaskSpec] = {
         TaskSpec(
             name="pointmaze", env_id="PointMaze_MediumDense-v3", horizon=600, obs_dim=8,
             metric="success", expert="pointmaze", n_demos=60, obs_keys=_GOAL_KEYS,
-            success_key="success",
+            success=InfoFlag("success"),
             description="PointMaze Medium, 8-d state, success = within 0.45 of goal at step 600",
         ),
         TaskSpec(
             name="pointmaze-umaze", env_id="PointMaze_UMazeDense-v3", horizon=300, obs_dim=8,
             metric="success", expert="pointmaze", n_demos=60, obs_keys=_GOAL_KEYS,
-            success_key="success",
+            success=InfoFlag("success"),
             description="PointMaze U-maze (CPU-sized variant), success at step 300",
         ),
         TaskSpec(
@@ -80,7 +88,7 @@ TASKS: dict[str, TaskSpec] = {
             # the env's own is_success (block within 5 cm of the goal) read at step 50, not sticky.
             name="fetchpush", env_id="FetchPushDense-v4", horizon=50, obs_dim=31,
             metric="success", expert="fetchpush", n_demos=50, obs_keys=_GOAL_KEYS,
-            success_key="is_success",
+            success=InfoFlag("is_success"),
             description="FetchPush, 31-d state, success = block within 5 cm of the goal at step 50",
         ),
         TaskSpec(
@@ -88,10 +96,19 @@ TASKS: dict[str, TaskSpec] = {
             # removed, no termination on completion, object noise 0 (robot noise kept), 60 steps.
             name="microwave", env_id="FrankaKitchen-v1", horizon=60, obs_dim=59,
             metric="success", expert="microwave", n_demos=5, obs_keys=("observation",),
-            success_key="step_task_completions", success_item="microwave", sticky_success=True,
+            success=InfoContains("step_task_completions", "microwave"), sticky_success=True,
             env_kwargs={"tasks_to_complete": ["microwave"], "terminate_on_tasks_completed": False,
                         "remove_task_when_completed": True, "object_noise_ratio": 0.0},
             description="Franka Kitchen microwave, 59-d state, success = door opened at any step",
+        ),
+        TaskSpec(
+            # Official notes §4.1/§4.2 (AdroitHandDoorCustom-v1): the stock door, 39-d Box state,
+            # 200 steps, never terminates; success is the hinge angle (obs[28]) >= 0.5 rad, the
+            # paper's threshold (the env's own info['success'] uses 1.35), reported every step
+            # and read at the last one, so not sticky.
+            name="door", env_id="AdroitHandDoor-v1", horizon=200, obs_dim=39, metric="success",
+            expert="door", n_demos=50, success=ObsAtLeast(28, 0.5),
+            description="Adroit door, 39-d state, success = hinge >= 0.5 rad at step 200",
         ),
     ]
 }
@@ -131,8 +148,8 @@ def make_env(spec: TaskSpec, render_mode: str | None = None) -> gym.Env[np.ndarr
         **dict(spec.env_kwargs),
     )
     env = FlattenDictObs(env, spec.obs_keys) if spec.obs_keys else Float32Obs(env)
-    if spec.success_key:
-        env = SuccessInfo(env, spec.success_key, sticky=spec.sticky_success, item=spec.success_item)
+    if spec.success is not None:
+        env = SuccessInfo(env, spec.success, sticky=spec.sticky_success)
     return env
 
 

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
@@ -44,19 +45,55 @@ class Float32Obs(gym.ObservationWrapper[np.ndarray, Any, Any]):
         return np.asarray(observation, np.float32)
 
 
+class SuccessReader(Protocol):
+    """How a task says a step is a success, from the step's flat observation and info."""
+
+    def __call__(self, obs: np.ndarray, info: dict[str, Any]) -> bool: ...
+
+
+@dataclass(frozen=True)
+class InfoFlag:
+    """``info[key]`` is truthy (PointMaze's ``success``, Fetch's ``is_success``)."""
+
+    key: str
+
+    def __call__(self, obs: np.ndarray, info: dict[str, Any]) -> bool:
+        return bool(info.get(self.key, False))
+
+
+@dataclass(frozen=True)
+class InfoContains:
+    """``item`` is in the collection ``info[key]`` (FrankaKitchen lists each step's completed tasks)."""
+
+    key: str
+    item: str
+
+    def __call__(self, obs: np.ndarray, info: dict[str, Any]) -> bool:
+        return self.item in info.get(self.key, ())
+
+
+@dataclass(frozen=True)
+class ObsAtLeast:
+    """``obs[index] >= threshold`` (the paper's Adroit door: hinge ≥ 0.5 rad, where the env's own
+    ``info['success']`` uses 1.35)."""
+
+    index: int
+    threshold: float
+
+    def __call__(self, obs: np.ndarray, info: dict[str, Any]) -> bool:
+        return bool(obs[self.index] >= self.threshold)
+
+
 class SuccessInfo(gym.Wrapper[np.ndarray, Any, np.ndarray, Any]):
-    """Expose the task's success flag as ``info['is_success']``, which SB3 reads at episode end.
+    """Expose the task's success as ``info['is_success']``, which SB3 reads at episode end.
 
     ``sticky`` keeps it True once reached (success at any step) instead of reading the
-    current step (success at the final step). With ``item``, ``info[key]`` is a collection and
-    success means ``item`` is in it (FrankaKitchen lists the tasks completed at each step).
+    current step (success at the final step).
     """
 
-    def __init__(
-        self, env: gym.Env[Any, Any], key: str, sticky: bool = False, item: str | None = None,
-    ) -> None:
+    def __init__(self, env: gym.Env[Any, Any], reader: SuccessReader, sticky: bool = False) -> None:
         super().__init__(env)
-        self.key, self.sticky, self.item = key, sticky, item
+        self.reader, self.sticky = reader, sticky
         self._reached = False
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
@@ -65,8 +102,7 @@ class SuccessInfo(gym.Wrapper[np.ndarray, Any, np.ndarray, Any]):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         obs, rew, term, trunc, info = self.env.step(action)
-        value = info.get(self.key, ())
-        now = self.item in value if self.item is not None else bool(value)
+        now = self.reader(obs, info)
         self._reached = self._reached or now
         info["is_success"] = self._reached if self.sticky else now
         return obs, float(rew), term, trunc, info

@@ -1,0 +1,115 @@
+"""AdroitDoor: the paper's 39-d state and 200-step horizon, success read from the hinge angle with
+the paper's 0.5 rad threshold (not the env's 1.35) at every step, not sticky; the scripted
+expert unlatches and opens the door, DIFO trains on it, and the shipped demos are what
+`difo collect door` makes."""
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from difo_cli import data, recipes
+from difo_cli.envs.collect import collect
+from difo_cli.envs.experts.door import HINGE_OBS, HINGE_QPOS, LATCH_OBS, LATCH_QPOS, UNLATCHED, DoorExpert
+from difo_cli.envs.registry import get_task, make_env
+from difo_cli.experiment import train
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = get_task("door")
+PAPER_THRESHOLD, STOCK_THRESHOLD = 0.5, 1.35
+
+
+def test_layout_and_fixed_horizon() -> None:
+    env = make_env(SPEC)
+    obs, _ = env.reset(seed=3)
+    inner = env.unwrapped
+    d = inner.data
+    assert obs.shape == (39,) and obs.dtype == np.float32
+    assert env.spec is not None and env.spec.max_episode_steps == 200
+    assert inner.model.jnt_qposadr[inner.model.joint("door_hinge").id] == HINGE_QPOS
+    assert inner.model.jnt_qposadr[inner.model.joint("latch").id] == LATCH_QPOS
+    np.testing.assert_allclose(obs[0:27], d.qpos[1:28], atol=1e-6)  # arm (less ARTz) and hand
+    assert obs[LATCH_OBS] == pytest.approx(d.qpos[LATCH_QPOS])
+    assert obs[HINGE_OBS] == pytest.approx(d.qpos[HINGE_QPOS])
+    palm, handle = d.site("S_grasp").xpos, d.site("S_handle").xpos
+    np.testing.assert_allclose(obs[29:32], palm, atol=1e-6)
+    np.testing.assert_allclose(obs[32:35], handle, atol=1e-6)
+    np.testing.assert_allclose(obs[35:38], palm - handle, atol=1e-6)
+    assert obs[38] == -1.0  # door-open flag (hinge > 1 rad)
+    steps, done = 0, False
+    while not done:
+        _, _, term, trunc, info = env.step(np.zeros(28, np.float32))
+        steps += 1
+        done = term or trunc
+    assert steps == 200 and trunc and not term and info["is_success"] is False
+    env.close()
+
+
+def test_success_is_the_hinge_at_half_a_radian_each_step() -> None:
+    """Drive the expert: is_success follows hinge ≥ 0.5 rad at every step, while the env's own
+    info['success'] (1.35 rad) is still off in between; shutting the door switches it off."""
+    env = make_env(SPEC)
+    expert = DoorExpert(env, np.random.default_rng(0), action_noise=0.0)
+    obs, _ = env.reset(seed=0)
+    expert.reset()
+    hinges, flags, stock = [], [], []
+    for _ in range(200):
+        obs, _, _, _, info = env.step(expert.act(obs))
+        hinges.append(float(obs[HINGE_OBS]))
+        flags.append(info["is_success"])
+        stock.append(bool(info["success"]))
+    assert flags == [h >= PAPER_THRESHOLD for h in hinges] and any(flags)
+    assert stock == [h >= STOCK_THRESHOLD for h in hinges]
+    assert any(f and not s for f, s in zip(flags, stock, strict=True))  # 0.5 ≤ hinge < 1.35
+    inner = env.unwrapped
+    inner.data.qpos[HINGE_QPOS] = 0.0  # slam the door shut
+    inner.data.qvel[:] = 0.0
+    mujoco.mj_forward(inner.model, inner.data)
+    obs, _, _, _, info = env.step(np.zeros(28, np.float32))
+    assert obs[HINGE_OBS] < PAPER_THRESHOLD and info["is_success"] is False  # read now, not sticky
+    env.close()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_expert_unlatches_and_opens_the_door(seed: int) -> None:
+    env = make_env(SPEC)
+    expert = DoorExpert(env, np.random.default_rng(seed))  # with its default action noise
+    obs, _ = env.reset(seed=seed)
+    expert.reset()
+    latches, done = [], False
+    while not done:
+        obs, _, term, trunc, info = env.step(expert.act(obs))
+        latches.append(float(obs[LATCH_OBS]))
+        done = term or trunc
+    assert max(latches) >= UNLATCHED
+    assert info["is_success"] is True and obs[HINGE_OBS] >= PAPER_THRESHOLD  # at step 200
+    env.close()
+
+
+def test_one_difo_round_on_door(tmp_path: Path) -> None:
+    recipe = recipes.load(ROOT / "recipes" / "smoke" / "door-difo.yaml")
+    run, result = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
+    rows = run.metrics()
+    assert any("disc/loss" in row for row in rows) and rows[-1]["env_steps"] == 128
+    assert np.isfinite(rows[-1]["train/learned_reward_mean"])  # PPO's rewards came from DIFO
+    assert (run.path / "checkpoints/best/discriminator.pt").is_file()
+
+
+def test_shipped_demos_load_match_their_metadata_and_recollect() -> None:
+    demos = data.load_demos(SPEC.dataset_id, ROOT / "datasets", SPEC.flatten, hint=SPEC.collect_command)
+    meta = demos.metadata
+    assert (meta["task"], meta["env_id"], meta["expert"]) == ("door", SPEC.env_id, "door")
+    assert len(demos.trajectories) == SPEC.n_demos and meta["n_attempted"] >= 50
+    assert meta["measured_success"] == pytest.approx(1 - meta["n_dropped"] / meta["n_attempted"])
+    assert meta["measured_success"] >= 0.9
+    for traj in demos.trajectories:
+        assert traj.obs.shape == (201, 39) and traj.acts is not None and traj.acts.shape == (200, 28)
+        assert traj.success and not traj.terminal
+        assert traj.obs[-1, HINGE_OBS] >= PAPER_THRESHOLD and traj.obs[:, LATCH_OBS].max() >= UNLATCHED
+    again = collect(SPEC, len(demos.trajectories), int(meta["seed"]), "pytest")
+    assert again.n_attempted == meta["n_attempted"]
+    assert again.demos.metadata["measured_success"] == meta["measured_success"]
+    for shipped, fresh in zip(demos.trajectories, again.demos.trajectories, strict=True):
+        np.testing.assert_allclose(shipped.obs, fresh.obs, atol=1e-5)
