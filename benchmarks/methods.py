@@ -81,10 +81,11 @@ def summary(args: argparse.Namespace) -> None:
                 if r.meta().get("status") == "finished"]
         if not runs:
             continue
-        finals, bests, walls = [], [], []
+        finals, bests, walls, trains = [], [], [], []
         for r in runs:
             evals = r.evals()
             finals.append(evals[-1]["success_rate"])
+            trains.append(r.metrics()[-1].get("train/success_rate", float("nan")))
             bests.append(max(e["success_rate"] for e in evals))
             walls.append(evals[-1]["wall_s"] / 60)
             unit = "env_steps" if "env_steps" in evals[0] else "batches"
@@ -96,13 +97,15 @@ def summary(args: argparse.Namespace) -> None:
             "budget": f"{budget.total} {'env steps' if budget.env_steps else 'batches'}",
             "final_success_mean": np.mean(finals), "final_success_std": np.std(finals),
             "best_success_mean": np.mean(bests), "per_seed_final": " ".join(f"{v:.2f}" for v in finals),
+            "train_success_mean": np.mean(trains), "train_success_std": np.std(trains),
             "wall_min_per_seed": np.mean(walls),
         })
-    print(f"{'method':<12} {'seeds':>5} {'budget':>20} {'final success':>16} {'best':>6}  per seed  min/seed")
+    print(f"{'method':<12} {'seeds':>5} {'budget':>20} {'final eval success':>18} {'best':>6} "
+          f"{'train success':>14}  per seed (final eval)  min/seed")
     for r in rows:
-        print(f"{r['method']:<12} {r['seeds']:>5} {r['budget']:>20} {r['final_success_mean']:8.2f} ± "
-              f"{r['final_success_std']:.2f} {r['best_success_mean']:6.2f}  {r['per_seed_final']}  "
-              f"{r['wall_min_per_seed']:.1f}")
+        print(f"{r['method']:<12} {r['seeds']:>5} {r['budget']:>20} {r['final_success_mean']:10.2f} ± "
+              f"{r['final_success_std']:.2f} {r['best_success_mean']:6.2f} {r['train_success_mean']:7.2f} ± "
+              f"{r['train_success_std']:.2f}  {r['per_seed_final']:<21}  {r['wall_min_per_seed']:.1f}")
     if args.csv:
         with open(args.csv, "w", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=list(rows[0]))
