@@ -129,7 +129,8 @@ def plot(curves: dict[str, dict[int, list[float]]], path: Path, task: str) -> No
         std = np.array([np.std(curve[s]) for s in steps])
         target.plot(steps, mean, label=method)
         target.fill_between(steps, mean - std, mean + std, alpha=0.15)
-    ax.set(xlabel="env steps", ylabel="eval success rate", title=f"{task}: mean ± std over seeds", ylim=(0, 1.02))
+    ax.set(xlabel="env steps", ylabel="eval success rate", title=f"{task}: mean ± std over seeds",
+           ylim=(0, 1.02))
     ax_bc.set(xlabel="gradient batches", title="BC (privileged)", ylim=(0, 1.02))
     ax.legend(fontsize=8)
     ax_bc.legend(fontsize=8)
