@@ -9,11 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from difo_cli import data, recipes
+from difo_cli import data
 from difo_cli.envs.collect import collect
 from difo_cli.envs.experts.door import HINGE_OBS, HINGE_QPOS, LATCH_OBS, LATCH_QPOS, UNLATCHED, DoorExpert
 from difo_cli.envs.registry import get_task, make_env
-from difo_cli.experiment import train
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEC = get_task("door")
@@ -85,16 +84,6 @@ def test_expert_unlatches_and_opens_the_door(seed: int) -> None:
     assert max(latches) >= UNLATCHED
     assert info["is_success"] is True and obs[HINGE_OBS] >= PAPER_THRESHOLD  # at step 200
     env.close()
-
-
-def test_one_difo_round_on_door(tmp_path: Path) -> None:
-    recipe = recipes.load(ROOT / "recipes" / "smoke" / "door-difo.yaml")
-    run, result = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
-    assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
-    rows = run.metrics()
-    assert any("disc/loss" in row for row in rows) and rows[-1]["env_steps"] == 128
-    assert np.isfinite(rows[-1]["train/learned_reward_mean"])  # PPO's rewards came from DIFO
-    assert (run.path / "checkpoints/best/discriminator.pt").is_file()
 
 
 def test_shipped_demos_load_match_their_metadata_and_recollect() -> None:

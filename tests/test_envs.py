@@ -1,13 +1,19 @@
 """Tasks build with the paper's dims, horizons and success semantics."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
+from difo_cli import recipes
 from difo_cli.envs.collect import collect
 from difo_cli.envs.experts.pointmaze import PointMazeExpert, shortest_path_successors
 from difo_cli.envs.registry import TASKS, get_task, make_env
 from difo_cli.envs.sine import MAX_STEP, SineEnv, expert_curve
 from difo_cli.errors import TaskError
+from difo_cli.experiment import train
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.parametrize("name", list(TASKS))
@@ -82,3 +88,15 @@ def test_collect_measures_success_over_at_least_50_episodes() -> None:
     assert meta["measured_success"] == result.n_successful / result.n_attempted >= 0.9
     assert all(t.success for t in result.demos.trajectories)
     assert {"task", "env_id", "expert", "seed", "command", "versions"} <= set(meta)
+
+
+@pytest.mark.parametrize("task", ["fetchpush", "microwave", "door"])
+def test_one_difo_round_per_task(task: str, tmp_path: Path) -> None:
+    """DIFO trains on each task from the shipped demos (SAC on FetchPush, PPO on the others)."""
+    recipe = recipes.load(ROOT / "recipes" / "smoke" / f"{task}-difo.yaml")
+    run, result = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
+    rows = run.metrics()
+    assert any("disc/loss" in row for row in rows) and rows[-1]["env_steps"] >= recipe.budget.total
+    assert np.isfinite(rows[-1]["train/learned_reward_mean"])  # the agent's rewards came from DIFO
+    assert (run.path / "checkpoints/best/discriminator.pt").is_file()

@@ -6,11 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from difo_cli import data, recipes
+from difo_cli import data
 from difo_cli.envs.collect import collect
 from difo_cli.envs.experts.fetchpush import BLOCK, GOAL, GRIP, FetchPushExpert
 from difo_cli.envs.registry import get_task, make_env
-from difo_cli.experiment import train
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEC = get_task("fetchpush")
@@ -74,15 +73,6 @@ def test_success_is_read_at_the_last_step_not_any_step() -> None:
         done = term or trunc
     assert reached and info["is_success"] is False and block_to_goal(obs) >= THRESHOLD
     env.close()
-
-
-def test_one_difo_round_on_fetchpush(tmp_path: Path) -> None:
-    recipe = recipes.load(ROOT / "recipes" / "smoke" / "fetchpush-difo.yaml")
-    run, result = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
-    assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
-    rows = run.metrics()
-    assert any("disc/loss" in row for row in rows) and rows[-1]["env_steps"] >= 640
-    assert (run.path / "checkpoints/best/discriminator.pt").is_file()
 
 
 def test_shipped_demos_load_match_their_metadata_and_recollect() -> None:

@@ -48,6 +48,12 @@ from difo_cli.methods.base import (
 AGENT, EXPERT = 0, 1
 
 
+def check_reward_t_range(t_range: tuple[int, int], n_timesteps: int) -> None:
+    lo, hi = t_range
+    if not 0 <= lo < hi <= n_timesteps:
+        raise ValueError(f"method.reward_t_range {t_range} must lie in [0, {n_timesteps}]")
+
+
 def denoising_loss(
     denoiser: ConditionalMLPUNet, schedule: NoiseSchedule, x0: torch.Tensor, cond: torch.Tensor | None,
     labels: torch.Tensor, t: torch.Tensor, noise: torch.Tensor,
@@ -79,11 +85,7 @@ class DifoDiscriminator(Discriminator):
         x_dim: int | None = None, cond_dim: int | None = None,
     ) -> None:
         super().__init__()
-        lo, hi = config.reward_t_range
-        if not 0 <= lo < hi <= config.n_timesteps:
-            raise ValueError(
-                f"method.reward_t_range {config.reward_t_range} must lie in [0, {config.n_timesteps}]"
-            )
+        check_reward_t_range(config.reward_t_range, config.n_timesteps)
         self.config = config
         self.normalizer = normalizer
         self.schedule = NoiseSchedule(config.n_timesteps)

@@ -28,7 +28,7 @@ from pydantic import Field
 from difo_cli.diffusion.mlp_unet import ConditionalMLPUNet
 from difo_cli.diffusion.schedule import NoiseSchedule
 from difo_cli.methods.base import AdversarialConfig, FrozenReward, StateNormalizer, TransitionBatch
-from difo_cli.methods.difo import EXPERT, denoising_loss
+from difo_cli.methods.difo import EXPERT, check_reward_t_range, denoising_loss
 
 
 class DifoNaConfig(AdversarialConfig):
@@ -49,11 +49,7 @@ class DifoNaConfig(AdversarialConfig):
 class DifoNaReward(FrozenReward):
     def __init__(self, config: DifoNaConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
         super().__init__()
-        lo, hi = config.reward_t_range
-        if not 0 <= lo < hi <= config.n_timesteps:
-            raise ValueError(
-                f"method.reward_t_range {config.reward_t_range} must lie in [0, {config.n_timesteps}]"
-            )
+        check_reward_t_range(config.reward_t_range, config.n_timesteps)
         self.config = config
         self.n_pretrain_steps, self.normalize_reward = config.pretrain_steps, config.normalize_reward
         self.normalizer = normalizer

@@ -47,6 +47,8 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from difo_cli.envs.experts.kinematics import rotation_error
+
 N_POSE = 6  # ARTz, ARRx, ARRy, ARRz, WRJ1, WRJ0: the joints the IK moves (qpos 0…5)
 N_HAND = 22  # finger and thumb joints, qpos 6…27
 LATCH_OBS, HINGE_OBS, PALM_OBS = 27, 28, slice(29, 32)  # in the 39-d observation (qpos[1:28] first)
@@ -243,12 +245,3 @@ class DoorExpert:
     def _enter(self, phase: Phase) -> None:
         self.phase, self._phase_steps = phase, 0
         self._best, self._since_best = -np.inf, 0
-
-
-def rotation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
-    """Axis-angle vector ω (world frame, rad) with exp([ω]) · current = target; (3, 3) → (3,)."""
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, (target @ current.T).reshape(-1))
-    vel = np.zeros(3)
-    mujoco.mju_quat2Vel(vel, quat, 1.0)
-    return vel

@@ -29,6 +29,8 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from difo_cli.envs.experts.kinematics import rotation_error
+
 N_ARM = 7
 MICROWAVE_OBS = 31  # 59-d observation: robot qpos 9, qvel 9, then object qpos from qpos[9]
 MICROWAVE_QPOS = 22
@@ -50,15 +52,6 @@ class Phase(Enum):
     INSERT = "insert"  # forward until the bar is between the finger pads
     CLOSE = "close"  # close the fingers around the bar
     PULL = "pull"  # follow the hinge arc, then hold the door open
-
-
-def rotation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
-    """Axis-angle vector ω (world frame, rad) with exp([ω]) · current = target; (3, 3) → (3,)."""
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, (target @ current.T).reshape(-1))
-    vel = np.zeros(3)
-    mujoco.mju_quat2Vel(vel, quat, 1.0)
-    return vel
 
 
 class MicrowaveExpert:
