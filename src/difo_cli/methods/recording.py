@@ -55,6 +55,7 @@ class Recorder:
                  progress: ProgressFn | None, total_steps: int, unit: str = "env steps") -> None:
         self.recipe, self.task, self.run, self.progress = recipe, task, run, progress
         self.total_steps, self.unit = total_steps, unit
+        self.column = unit.replace(" ", "_")  # env_steps or batches, in metrics.jsonl and eval.csv
         self.eval_venv: VecEnv = make_vec_env(task, min(recipe.eval.episodes, 10), seed + EVAL_SEED_OFFSET)
         self.start = time.perf_counter()
         self.best_metric = -math.inf
@@ -82,8 +83,7 @@ class Recorder:
         while self.next_log <= steps:
             self.next_log += self.recipe.log_every
         if self.run is not None:
-            key = "env_steps" if self.unit == "env steps" else "batches"
-            self.run.append_metrics({key: steps, "wall_s": self.elapsed(),
+            self.run.append_metrics({self.column: steps, "wall_s": self.elapsed(),
                                      "train/steps_per_s": self.steps_per_s(steps), **row})
 
     def evaluate(self, agent: BaseAlgorithm, steps: int, modules: dict[str, nn.Module],
@@ -95,9 +95,8 @@ class Recorder:
             self.next_eval += self.recipe.eval.every
         if self.run is None:
             return result
-        key = "env_steps" if self.unit == "env steps" else "batches"
-        self.run.append_eval({**result._asdict(), key: steps, "wall_s": self.elapsed()})
-        trainer_state = {key: steps, "eval": result._asdict(), **(state or {})}
+        self.run.append_eval({**result._asdict(), self.column: steps, "wall_s": self.elapsed()})
+        trainer_state = {self.column: steps, "eval": result._asdict(), **(state or {})}
         state_dicts = {name: module.state_dict() for name, module in modules.items()}
         self.run.save_checkpoint("last", state_dicts, trainer_state)
         metric = result.success_rate if self.task.metric == "success" else result.return_mean
