@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from difo_cli import data
-from difo_cli.envs.collect import collect
 from difo_cli.envs.experts.door import HINGE_OBS, HINGE_QPOS, LATCH_OBS, LATCH_QPOS, UNLATCHED, DoorExpert
 from difo_cli.envs.registry import get_task, make_env
 
@@ -86,19 +85,9 @@ def test_expert_unlatches_and_opens_the_door(seed: int) -> None:
     env.close()
 
 
-def test_shipped_demos_load_match_their_metadata_and_recollect() -> None:
+def test_shipped_demos_reach_the_goal() -> None:
+    """Beyond test_envs.py's checks of every shipped dataset:
+    the door ends open past the paper's threshold, with the latch turned."""
     demos = data.load_demos(SPEC.dataset_id, ROOT / "datasets", SPEC.flatten, hint=SPEC.collect_command)
-    meta = demos.metadata
-    assert (meta["task"], meta["env_id"], meta["expert"]) == ("door", SPEC.env_id, "door")
-    assert len(demos.trajectories) == SPEC.n_demos and meta["n_attempted"] >= 50
-    assert meta["measured_success"] == pytest.approx(1 - meta["n_dropped"] / meta["n_attempted"])
-    assert meta["measured_success"] >= 0.9
     for traj in demos.trajectories:
-        assert traj.obs.shape == (201, 39) and traj.acts is not None and traj.acts.shape == (200, 28)
-        assert traj.success and not traj.terminal
         assert traj.obs[-1, HINGE_OBS] >= PAPER_THRESHOLD and traj.obs[:, LATCH_OBS].max() >= UNLATCHED
-    again = collect(SPEC, len(demos.trajectories), int(meta["seed"]), "pytest")
-    assert again.n_attempted == meta["n_attempted"]
-    assert again.demos.metadata["measured_success"] == meta["measured_success"]
-    for shipped, fresh in zip(demos.trajectories, again.demos.trajectories, strict=True):
-        np.testing.assert_allclose(shipped.obs, fresh.obs, atol=1e-5)

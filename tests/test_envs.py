@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from difo_cli import recipes
+from difo_cli import data, recipes
 from difo_cli.envs.collect import collect
 from difo_cli.envs.experts.pointmaze import PointMazeExpert, shortest_path_successors
 from difo_cli.envs.registry import TASKS, get_task, make_env
@@ -100,3 +100,26 @@ def test_one_difo_round_per_task(task: str, tmp_path: Path) -> None:
     assert any("disc/loss" in row for row in rows) and rows[-1]["env_steps"] >= recipe.budget.total
     assert np.isfinite(rows[-1]["train/learned_reward_mean"])  # the agent's rewards came from DIFO
     assert (run.path / "checkpoints/best/discriminator.pt").is_file()
+
+
+@pytest.mark.parametrize("task", ["fetchpush", "microwave", "door"])
+def test_shipped_demos_match_their_metadata_and_recollect(task: str) -> None:
+    spec = get_task(task)
+    demos = data.load_demos(spec.dataset_id, ROOT / "datasets", spec.flatten, hint=spec.collect_command)
+    meta = demos.metadata
+    assert (meta["task"], meta["env_id"], meta["expert"]) == (task, spec.env_id, spec.expert)
+    assert len(demos.trajectories) == spec.n_demos and meta["n_attempted"] >= 50
+    assert meta["measured_success"] == pytest.approx(1 - meta["n_dropped"] / meta["n_attempted"])
+    assert meta["measured_success"] >= 0.9
+    env = make_env(spec)
+    act_shape = env.action_space.shape
+    env.close()
+    for traj in demos.trajectories:
+        assert traj.obs.shape == (spec.horizon + 1, spec.obs_dim)
+        assert traj.acts is not None and traj.acts.shape == (spec.horizon, *act_shape)
+        assert traj.success and not traj.terminal
+    again = collect(spec, len(demos.trajectories), int(meta["seed"]), "pytest")
+    assert again.n_attempted == meta["n_attempted"]
+    assert again.demos.metadata["measured_success"] == meta["measured_success"]
+    for shipped, fresh in zip(demos.trajectories, again.demos.trajectories, strict=True):
+        np.testing.assert_allclose(shipped.obs, fresh.obs, atol=1e-5)

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from difo_cli import data
-from difo_cli.envs.collect import collect
 from difo_cli.envs.experts.fetchpush import BLOCK, GOAL, GRIP, FetchPushExpert
 from difo_cli.envs.registry import get_task, make_env
 
@@ -75,18 +74,9 @@ def test_success_is_read_at_the_last_step_not_any_step() -> None:
     env.close()
 
 
-def test_shipped_demos_load_match_their_metadata_and_recollect() -> None:
+def test_shipped_demos_reach_the_goal() -> None:
+    """Beyond test_envs.py's checks of every shipped dataset:
+    the block ends within the success radius."""
     demos = data.load_demos(SPEC.dataset_id, ROOT / "datasets", SPEC.flatten, hint=SPEC.collect_command)
-    meta = demos.metadata
-    assert (meta["task"], meta["env_id"], meta["expert"]) == ("fetchpush", SPEC.env_id, "fetchpush")
-    assert len(demos.trajectories) == SPEC.n_demos and meta["n_attempted"] >= 50
-    assert meta["measured_success"] == pytest.approx(1 - meta["n_dropped"] / meta["n_attempted"])
-    assert meta["measured_success"] >= 0.9
     for traj in demos.trajectories:
-        assert traj.obs.shape == (51, 31) and traj.acts is not None and traj.acts.shape == (50, 4)
-        assert traj.success and not traj.terminal and block_to_goal(traj.obs[-1]) < THRESHOLD
-    again = collect(SPEC, len(demos.trajectories), int(meta["seed"]), "pytest")
-    assert again.n_attempted == meta["n_attempted"]
-    assert again.demos.metadata["measured_success"] == meta["measured_success"]
-    for shipped, fresh in zip(demos.trajectories, again.demos.trajectories, strict=True):
-        np.testing.assert_allclose(shipped.obs, fresh.obs, atol=1e-5)
+        assert block_to_goal(traj.obs[-1]) < THRESHOLD

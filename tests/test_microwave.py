@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from difo_cli import data
-from difo_cli.envs.collect import collect
 from difo_cli.envs.experts.microwave import MICROWAVE_OBS, OPEN_ANGLE, MicrowaveExpert
 from difo_cli.envs.registry import get_task, make_env
 
@@ -81,19 +80,9 @@ def test_expert_opens_the_microwave(seed: int) -> None:
     env.close()
 
 
-def test_shipped_demos_load_match_their_metadata_and_recollect() -> None:
+def test_shipped_demos_reach_the_goal() -> None:
+    """Beyond test_envs.py's checks of every shipped dataset:
+    the microwave is opened in every demo."""
     demos = data.load_demos(SPEC.dataset_id, ROOT / "datasets", SPEC.flatten, hint=SPEC.collect_command)
-    meta = demos.metadata
-    assert (meta["task"], meta["env_id"], meta["expert"]) == ("microwave", SPEC.env_id, "microwave")
-    assert len(demos.trajectories) == SPEC.n_demos and meta["n_attempted"] >= 50
-    assert meta["measured_success"] == pytest.approx(1 - meta["n_dropped"] / meta["n_attempted"])
-    assert meta["measured_success"] >= 0.9
     for traj in demos.trajectories:
-        assert traj.obs.shape == (61, 59) and traj.acts is not None and traj.acts.shape == (60, 9)
-        assert traj.success and not traj.terminal
         assert any(completed(d) for d in traj.obs[:, MICROWAVE_OBS])
-    again = collect(SPEC, len(demos.trajectories), int(meta["seed"]), "pytest")
-    assert again.n_attempted == meta["n_attempted"]
-    assert again.demos.metadata["measured_success"] == meta["measured_success"]
-    for shipped, fresh in zip(demos.trajectories, again.demos.trajectories, strict=True):
-        np.testing.assert_allclose(shipped.obs, fresh.obs, atol=1e-5)
