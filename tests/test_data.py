@@ -1,6 +1,7 @@
 """Demo sets: the state-only view, validation, and the Minari / .npz files."""
 
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -79,33 +80,66 @@ def test_minari_round_trip(tmp_path: Path) -> None:
     assert not [p for p in path.parent.iterdir() if p.name.startswith(".tmp")]
 
 
-def test_foreign_minari_dataset_with_dict_observations_is_flattened(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+def _box(n: int) -> gym.spaces.Box:
+    return gym.spaces.Box(-np.inf, np.inf, (n,), np.float64)
+
+
+def _goal_layout(obs_dim: int, goal_dim: int) -> gym.spaces.Dict:
+    """D4RL's maze layout (Minari ``D4RL/pointmaze/*``, ``D4RL/antmaze/*``)."""
+    return gym.spaces.Dict({"achieved_goal": _box(goal_dim), "desired_goal": _box(goal_dim),
+                            "observation": _box(obs_dim)})
+
+
+def _kitchen_layout() -> gym.spaces.Dict:
+    """``D4RL/kitchen/*``: a 59-d observation and per-task goal dicts."""
+    goals = gym.spaces.Dict({"microwave": _box(1), "kettle": _box(7)})
+    return gym.spaces.Dict({"achieved_goal": goals, "desired_goal": goals, "observation": _box(59)})
+
+
+MAZE_ORDER = ("observation", "desired_goal", "achieved_goal")  # the paper's DictToVec
+# (task, Minari dataset id, its observation space, action dim, the flat state's parts in order)
+D4RL_LAYOUTS = [
+    ("pointmaze", "D4RL/pointmaze/medium-v2", _goal_layout(4, 2), 2, MAZE_ORDER),
+    ("antmaze", "D4RL/antmaze/umaze-v1", _goal_layout(27, 2), 8, MAZE_ORDER),
+    ("door", "D4RL/door/human-v2", _box(39), 28, None),
+    ("microwave", "D4RL/kitchen/complete-v2", _kitchen_layout(), 9, ("observation",)),
+]
+
+
+@pytest.mark.parametrize(("task", "dataset_id", "obs_space", "act_dim", "order"), D4RL_LAYOUTS,
+                         ids=[t[0] for t in D4RL_LAYOUTS])
+def test_d4rl_layout_dataset_made_with_minari_loads_flat(
+    task: str, dataset_id: str, obs_space: gym.spaces.Space[Any], act_dim: int,
+    order: tuple[str, ...] | None, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """A D4RL-style PointMaze dataset (dict obs) made with Minari's own API loads flat."""
+    """A small dataset in each D4RL layout, made with Minari's own API, loads in the task's flat
+    layout: observation, desired_goal, achieved_goal (only the observation for the kitchen)."""
     import minari
     from minari.data_collector.episode_buffer import EpisodeBuffer
 
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path))
-    box2 = gym.spaces.Box(-np.inf, np.inf, (2,), np.float64)
-    obs_space = gym.spaces.Dict({"achieved_goal": box2, "desired_goal": box2,
-                                 "observation": gym.spaces.Box(-np.inf, np.inf, (4,), np.float64)})
-    rng = np.random.default_rng(0)
     n = 6
-    obs = {"achieved_goal": rng.normal(size=(n + 1, 2)), "desired_goal": np.ones((n + 1, 2)),
-           "observation": rng.normal(size=(n + 1, 4))}
-    buf = EpisodeBuffer(id=0, observations=obs, actions=rng.normal(size=(n, 2)).astype(np.float32),
-                        rewards=[0.0] * n, terminations=[False] * n,
-                        truncations=[False] * (n - 1) + [True], infos={})
-    minari.create_dataset_from_buffers("D4RL/pointmaze/tiny-v2", [buf], observation_space=obs_space,
-                                       action_space=gym.spaces.Box(-1, 1, (2,)),
+    obs_space.seed(0)
+    steps = [obs_space.sample() for _ in range(n + 1)]
+    stacked = _stack(steps)
+    buf = EpisodeBuffer(id=0, observations=stacked,
+                        actions=np.zeros((n, act_dim), np.float32), rewards=[0.0] * n,
+                        terminations=[False] * n, truncations=[False] * (n - 1) + [True], infos={})
+    minari.create_dataset_from_buffers(dataset_id, [buf], observation_space=obs_space,
+                                       action_space=gym.spaces.Box(-1, 1, (act_dim,)),
                                        data_format="arrow")
-    demos = data.load_demos("D4RL/pointmaze/tiny-v2", tmp_path, get_task("pointmaze").flatten, hint="")
+    spec = get_task(task)
+    demos = data.load_demos(dataset_id, tmp_path, spec.flatten, hint="")
     flat = demos.trajectories[0].obs
-    assert flat.shape == (n + 1, 8)
-    np.testing.assert_allclose(flat[:, :4], obs["observation"], rtol=1e-6)  # observation first,
-    np.testing.assert_allclose(flat[:, 4:6], obs["desired_goal"])  # then desired_goal,
-    np.testing.assert_allclose(flat[:, 6:], obs["achieved_goal"], rtol=1e-6)  # then achieved
+    assert flat.shape == (n + 1, spec.obs_dim) and demos.has_actions
+    expected = stacked if order is None else np.concatenate([stacked[k] for k in order], axis=-1)
+    np.testing.assert_allclose(flat, expected, rtol=1e-6)
+
+
+def _stack(samples: list[Any]) -> Any:
+    if isinstance(samples[0], dict):
+        return {k: _stack([s[k] for s in samples]) for k in samples[0]}
+    return np.stack(samples)
 
 
 def test_missing_demo_set_names_the_collect_command(tmp_path: Path) -> None:

@@ -82,7 +82,7 @@ def test_bfs_successors_follow_shortest_paths() -> None:
 
 
 def test_collect_measures_success_over_at_least_50_episodes() -> None:
-    result = collect(get_task("pointmaze-umaze"), 3, 0, "pytest")
+    result = collect(get_task("pointmaze-umaze"), 3, 0, "pytest", ROOT / "datasets")
     meta = result.demos.metadata
     assert len(result.demos.trajectories) == 3 and result.n_attempted >= 50
     assert meta["measured_success"] == result.n_successful / result.n_attempted >= 0.9
@@ -90,9 +90,9 @@ def test_collect_measures_success_over_at_least_50_episodes() -> None:
     assert {"task", "env_id", "expert", "seed", "command", "versions"} <= set(meta)
 
 
-@pytest.mark.parametrize("task", ["fetchpush", "microwave", "door"])
+@pytest.mark.parametrize("task", ["fetchpush", "microwave", "door", "walker", "antmaze"])
 def test_one_difo_round_per_task(task: str, tmp_path: Path) -> None:
-    """DIFO trains on each task from the shipped demos (SAC on FetchPush, PPO on the others)."""
+    """DIFO trains on each task from the shipped demos (PPO on Door and Kitchen, SAC elsewhere)."""
     recipe = recipes.load(ROOT / "recipes" / "smoke" / f"{task}-difo.yaml")
     run, result = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
     assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
@@ -102,15 +102,24 @@ def test_one_difo_round_per_task(task: str, tmp_path: Path) -> None:
     assert (run.path / "checkpoints/best/discriminator.pt").is_file()
 
 
-@pytest.mark.parametrize("task", ["fetchpush", "microwave", "door"])
-def test_shipped_demos_match_their_metadata_and_recollect(task: str) -> None:
+# Task, and how many of its demos to collect again (None: all, re-measuring the success rate too;
+# AntMaze's 200 × 700 steps take ~2 minutes, so only its first demos are checked).
+SHIPPED = [("fetchpush", None), ("microwave", None), ("door", None), ("walker", None), ("antmaze", 3)]
+
+
+@pytest.mark.parametrize(("task", "recollect"), SHIPPED, ids=[t for t, _ in SHIPPED])
+def test_shipped_demos_match_their_metadata_and_recollect(task: str, recollect: int | None) -> None:
     spec = get_task(task)
     demos = data.load_demos(spec.dataset_id, ROOT / "datasets", spec.flatten, hint=spec.collect_command)
     meta = demos.metadata
     assert (meta["task"], meta["env_id"], meta["expert"]) == (task, spec.env_id, spec.expert)
     assert len(demos.trajectories) == spec.n_demos and meta["n_attempted"] >= 50
-    assert meta["measured_success"] == pytest.approx(1 - meta["n_dropped"] / meta["n_attempted"])
-    assert meta["measured_success"] >= 0.9
+    if spec.metric == "success":
+        assert meta["measured_success"] == pytest.approx(1 - meta["n_dropped"] / meta["n_attempted"])
+        assert meta["measured_success"] >= 0.9
+    else:
+        assert meta["measured_success"] is None and meta["n_dropped"] == 0
+        assert meta["measured_return"] >= 3500
     env = make_env(spec)
     act_shape = env.action_space.shape
     env.close()
@@ -118,8 +127,10 @@ def test_shipped_demos_match_their_metadata_and_recollect(task: str) -> None:
         assert traj.obs.shape == (spec.horizon + 1, spec.obs_dim)
         assert traj.acts is not None and traj.acts.shape == (spec.horizon, *act_shape)
         assert traj.success and not traj.terminal
-    again = collect(spec, len(demos.trajectories), int(meta["seed"]), "pytest")
-    assert again.n_attempted == meta["n_attempted"]
-    assert again.demos.metadata["measured_success"] == meta["measured_success"]
-    for shipped, fresh in zip(demos.trajectories, again.demos.trajectories, strict=True):
+    n = recollect or len(demos.trajectories)
+    again = collect(spec, n, int(meta["seed"]), "pytest", ROOT / "datasets")
+    if recollect is None:
+        assert again.n_attempted == meta["n_attempted"]
+        assert again.demos.metadata["measured_success"] == meta["measured_success"]
+    for shipped, fresh in zip(demos.trajectories[:n], again.demos.trajectories, strict=True):
         np.testing.assert_allclose(shipped.obs, fresh.obs, atol=1e-5)

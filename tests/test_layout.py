@@ -12,7 +12,7 @@ ALLOWED = {
     "diffusion": set(),
     "data": {"errors", "files"},
     "files": set(),
-    "envs": {"envs", "data", "errors", "versions"},
+    "envs": {"envs", "data", "errors", "files", "versions"},
     "rl": {"rl", "envs", "data", "errors"},
     "methods": {"methods", "diffusion", "rl", "data", "envs", "errors", "recipes", "runs"},
 }

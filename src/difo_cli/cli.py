@@ -19,6 +19,7 @@ from rich.table import Table
 from difo_cli.errors import DifoError
 
 if TYPE_CHECKING:
+    from difo_cli.envs.experts.trained import TrainingProgress
     from difo_cli.methods.recording import Progress
     from difo_cli.rl.evaluation import EvalResult
     from difo_cli.runs import RunDir
@@ -98,7 +99,8 @@ def collect(
     with _user_errors():
         from difo_cli.experiment import collect_demos
 
-        result, path = collect_demos(task, episodes, seed, force, datasets, _command(ctx))
+        result, path = collect_demos(task, episodes, seed, force, datasets, _command(ctx),
+                                     _expert_training_printer())
         meta = result.demos.metadata
         rate = meta.get("measured_success")
         console.print(f"kept {len(result.demos.trajectories)} demos "
@@ -107,6 +109,37 @@ def collect(
             console.print(f"expert success {rate:.1%} over {result.n_attempted} episodes; "
                           f"dropped {result.n_attempted - len(result.demos.trajectories)} "
                           f"({result.n_attempted - result.n_successful} failed)")
+        elif "measured_return" in meta:
+            console.print(f"expert return {meta['measured_return']:.1f} ± {meta['measured_return_std']:.1f} "
+                          f"over {result.n_attempted} episodes")
+
+
+def _expert_training_printer() -> Callable[[TrainingProgress], None]:
+    """One line per 100k steps of an RL expert's training (it runs for tens of minutes)."""
+    shown = [-1]
+
+    def show(p: TrainingProgress) -> None:
+        if p.steps // 100_000 > shown[0]:
+            shown[0] = p.steps // 100_000
+            console.print(f"expert training {p.steps:>10,}/{p.total_steps:,} steps  "
+                          f"{p.steps_per_s:5.0f} steps/s  episode return {p.episode_return:8.1f}",
+                          highlight=False)
+
+    return show
+
+
+@app.command(name="train-expert")
+def train_expert(
+    task: Annotated[str, typer.Argument(help="A task whose expert is an RL policy (walker, antmaze).")],
+    datasets: DatasetsOpt = Path("datasets"),
+) -> None:
+    """Train the task's RL expert policy, resuming from its last checkpoint; `difo collect`
+    runs this itself when the policy is missing."""
+    with _user_errors():
+        from difo_cli.experiment import train_task_expert
+
+        folder = train_task_expert(task, datasets, _expert_training_printer())
+        console.print(f"expert policy → {folder}")
 
 
 def _progress_printer(bar: ProgressBar, task_id: TaskID) -> Callable[[Progress], None]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Protocol
 
@@ -11,8 +12,14 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 from difo_cli import data
 from difo_cli.data import DemoSet
-from difo_cli.envs.collect import CollectResult, collect
-from difo_cli.envs.registry import TaskSpec, get_task, make_env
+from difo_cli.envs.collect import (
+    TRAINED_EXPERTS,
+    CollectResult,
+    ExpertProgressFn,
+    collect,
+    ensure_expert_policy,
+)
+from difo_cli.envs.registry import TASKS, TaskSpec, get_task, make_env
 from difo_cli.errors import DataError, RunError
 from difo_cli.files import atomic_save_npz
 from difo_cli.methods.adversarial import AdversarialTrainer
@@ -27,10 +34,16 @@ from difo_cli.rl.evaluation import EvalResult, evaluate
 from difo_cli.runs import RunDir, resolve_device, seed_everything
 
 
+def task_of(recipe: Recipe) -> TaskSpec:
+    """The recipe's task, with its ``action_noise`` when the recipe sets one."""
+    task = get_task(recipe.task)
+    return task if recipe.action_noise is None else replace(task, action_noise=recipe.action_noise)
+
+
 def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, DemoSet]:
     """The recipe's task and demos, checked against each other; state-only unless the
     method is one that may read expert actions."""
-    task = get_task(recipe.task)
+    task = task_of(recipe)
     demos = data.load_demos(recipe.demos.dataset, datasets_root, task.flatten,
                             hint=task.collect_command)
     demos = demos.take(recipe.demos.n_trajectories)
@@ -100,7 +113,7 @@ def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) ->
     recipe = run.recipe()
     weights = run.checkpoint_file(checkpoint, "policy.pt")
     device = resolve_device(recipe.device)
-    venv = make_vec_env(get_task(recipe.task), n_envs, seed)
+    venv = make_vec_env(task_of(recipe), n_envs, seed)
     rl = recipe.rl  # evaluation never fills SAC's replay buffer: do not allocate it
     rl = rl.model_copy(update={"buffer_size": 1}) if isinstance(rl, SACConfig) else rl
     agent = build_agent(rl, venv, seed, device)
@@ -123,17 +136,19 @@ def evaluate_run(
 
 
 def collect_demos(
-    task_name: str, episodes: int | None, seed: int, force: bool, datasets_root: Path, command: str
+    task_name: str, episodes: int | None, seed: int, force: bool, datasets_root: Path, command: str,
+    on_expert_progress: ExpertProgressFn | None = None,
 ) -> tuple[CollectResult, Path]:
-    """Collect a task's demos into its default dataset location under ``datasets_root``."""
-    task = get_task(task_name)
+    """Collect a task's demos into its default dataset location under ``datasets_root``; a task
+    that learns from another's demos (``antmaze-noisy``) collects that task's."""
+    task = get_task(get_task(task_name).demos_task)
     path = datasets_root / task.dataset_id
     if path.exists() and not force:
         raise DataError(f"{path} already exists; pass --force to overwrite it")
     n = episodes if episodes is not None else task.n_demos
     if n <= 0:
         raise DataError(f"--episodes {n}: give a positive number of demos")
-    result = collect(task, n, seed, command)
+    result = collect(task, n, seed, command, datasets_root, on_expert_progress)
     if path.suffix == ".npz":
         data.save_npz(result.demos, path, force=force)
     else:
@@ -142,6 +157,17 @@ def collect_demos(
                          env.action_space, force=force)
         env.close()
     return result, path
+
+
+def train_task_expert(task_name: str, datasets_root: Path,
+                      on_progress: ExpertProgressFn | None = None) -> Path:
+    """Train (or finish training) a task's RL expert policy under ``datasets_root``."""
+    task = get_task(get_task(task_name).demos_task)
+    if task.expert not in TRAINED_EXPERTS:
+        learned = ", ".join(t.name for t in TASKS.values() if t.expert in TRAINED_EXPERTS and not t.demos_of)
+        raise DataError(f"task '{task.name}' has a scripted expert, nothing to train; "
+                        f"tasks with RL experts: {learned}")
+    return ensure_expert_policy(task, datasets_root, on_progress)
 
 
 def ensure_demos(recipe: Recipe, datasets_root: Path, command: str) -> None:

@@ -66,6 +66,10 @@ class Recipe(_Frozen):
     log_every: Annotated[int, Field(gt=0)] = 2_000
     seeds: list[int] = [0]
     device: Literal["auto", "cpu", "cuda"] = "auto"
+    action_noise: Annotated[float, Field(ge=0)] | None = Field(
+        default=None, description="σ of Gaussian noise the env adds to every action (default: the "
+        "task's own, 0 except antmaze-noisy's 0.5)."
+    )
     torch_threads: Annotated[int, Field(gt=0)] | None = Field(
         default=None, description="torch intra-op threads (default: torch's choice, all cores)."
     )

@@ -18,6 +18,7 @@ import numpy as np
 from difo_cli.envs.wrappers import (
     FlattenDictObs,
     Float32Obs,
+    GaussianActionNoise,
     InfoContains,
     InfoFlag,
     ObsAtLeast,
@@ -44,11 +45,19 @@ class TaskSpec:
     success: SuccessReader | None = None
     sticky_success: bool = False
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    action_noise: float = 0.0
+    demos_of: str | None = None
+
+    @property
+    def demos_task(self) -> str:
+        """The task whose expert demos this one learns from (itself, unless it only changes the
+        dynamics the agent meets, as ``antmaze-noisy`` does)."""
+        return self.demos_of or self.name
 
     @property
     def dataset_id(self) -> str:
         """Where ``difo collect`` writes this task's demos, relative to the datasets root."""
-        return f"difo/{self.name}/expert-v0" if self.expert != "sine" else "difo/sine/expert.npz"
+        return f"difo/{self.demos_task}/expert-v0" if self.expert != "sine" else "difo/sine/expert.npz"
 
     def flatten(self, obs: Any) -> np.ndarray:
         """Turn a raw (possibly dict, possibly batched) observation into the flat state."""
@@ -60,7 +69,7 @@ class TaskSpec:
 
     @property
     def collect_command(self) -> str:
-        return f"difo collect {self.name}"
+        return f"difo collect {self.demos_task}"
 
 
 TASKS: dict[str, TaskSpec] = {
@@ -110,6 +119,30 @@ TASKS: dict[str, TaskSpec] = {
             expert="door", n_demos=50, success=ObsAtLeast(28, 0.5),
             description="Adroit door, 39-d state, success = hinge >= 0.5 rad at step 200",
         ),
+        TaskSpec(
+            # Official notes §4.2 (Walker2d-fixed-v4): no termination when unhealthy, so every
+            # episode is 1000 steps and survival does not leak through the episode length.
+            name="walker", env_id="Walker2d-v5", horizon=1000, obs_dim=17, metric="return",
+            expert="walker", n_demos=1, env_kwargs={"terminate_when_unhealthy": False},
+            description="Walker2d, 17-d state, fixed 1000 steps (no termination), return",
+        ),
+        TaskSpec(
+            # Official notes §4.1: stock AntMaze_UMazeDense-v4 (v5 adds contact forces, 105-d);
+            # goal and start cells are drawn at reset. 200 demos are collected so the
+            # data-efficiency recipes can take 200/100/50/25; the main recipe uses the paper's 100.
+            name="antmaze", env_id="AntMaze_UMazeDense-v4", horizon=700, obs_dim=31,
+            metric="success", expert="antmaze", n_demos=200, obs_keys=_GOAL_KEYS,
+            success=InfoFlag("success"),
+            description="AntMaze U-maze, 31-d state, success = within 0.45 of goal at step 700",
+        ),
+        TaskSpec(
+            # Paper appendix "Stochastic environment": a + 0.5·N(0, I) applied inside the env;
+            # the expert demos are antmaze's. The recipe key `action_noise` sets another σ.
+            name="antmaze-noisy", env_id="AntMaze_UMazeDense-v4", horizon=700, obs_dim=31,
+            metric="success", expert="antmaze", n_demos=200, obs_keys=_GOAL_KEYS,
+            success=InfoFlag("success"), action_noise=0.5, demos_of="antmaze",
+            description="AntMaze U-maze with Gaussian action noise σ 0.5 (antmaze's demos)",
+        ),
     ]
 }
 
@@ -147,6 +180,8 @@ def make_env(spec: TaskSpec, render_mode: str | None = None) -> gym.Env[np.ndarr
         spec.env_id, max_episode_steps=spec.horizon, render_mode=render_mode,
         **dict(spec.env_kwargs),
     )
+    if spec.action_noise > 0:
+        env = GaussianActionNoise(env, spec.action_noise)
     env = FlattenDictObs(env, spec.obs_keys) if spec.obs_keys else Float32Obs(env)
     if spec.success is not None:
         env = SuccessInfo(env, spec.success, sticky=spec.sticky_success)

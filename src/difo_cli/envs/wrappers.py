@@ -45,6 +45,26 @@ class Float32Obs(gym.ObservationWrapper[np.ndarray, Any, Any]):
         return np.asarray(observation, np.float32)
 
 
+class GaussianActionNoise(gym.ActionWrapper[Any, np.ndarray, np.ndarray]):
+    """Stochastic dynamics: the env applies a + σ·N(0, I), clipped to the action box. The noise
+    has its own generator, reseeded with the env, so a seeded episode is reproducible."""
+
+    def __init__(self, env: gym.Env[Any, Any], sigma: float) -> None:
+        super().__init__(env)
+        self.sigma = sigma
+        self._rng = np.random.default_rng(0)
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        if kwargs.get("seed") is not None:
+            self._rng = np.random.default_rng([kwargs["seed"], 1])
+        return self.env.reset(**kwargs)
+
+    def action(self, action: np.ndarray) -> np.ndarray:
+        box = self.action_space
+        noisy = np.asarray(action) + self.sigma * self._rng.standard_normal(box.shape)
+        return np.clip(noisy, box.low, box.high).astype(box.dtype)  # type: ignore[attr-defined]
+
+
 class SuccessReader(Protocol):
     """How a task says a step is a success, from the step's flat observation and info."""
 

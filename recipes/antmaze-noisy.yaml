@@ -1,0 +1,1 @@
+antmaze-noisy/difo.yaml

@@ -1,0 +1,31 @@
+# WAIfO on AntMaze with action noise σ 0.5 (paper appendix) (official notes §3, §5.3): discriminator
+# [128]×5, no AntMaze override (official notes §5.3); policy [512]×3 (§5.1; SAC's ReLU); 3M env
+# steps (official notes §4.1), the paper's 100 demos.
+format_version: 1
+name: antmaze-noisy-waifo
+task: antmaze-noisy
+demos: {dataset: difo/antmaze/expert-v0, n_trajectories: 100}
+method:
+  name: waifo
+  hidden: [128, 128, 128, 128, 128]
+  epsilon: 1.0e-3
+  max_grad_norm: 1.0
+  disc_lr: 1.0e-4
+  batch_size: 64
+  n_disc_updates_per_round: 8
+rl:
+  algo: sac
+  lr: 3.0e-4
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+  buffer_size: 1000000
+  learning_starts: 100
+  net_arch: [512, 512, 512]
+  n_envs: 8
+  train_freq: 8
+  gradient_steps: 8
+budget: {env_steps: 3000000}
+eval: {every: 10000, episodes: 20}
+seeds: [0, 1, 2, 3, 4]
+device: auto

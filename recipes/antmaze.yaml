@@ -1,0 +1,1 @@
+antmaze/difo.yaml

@@ -1,0 +1,37 @@
+# DIFO-Uncond (joint diffusion over (s, s'), BCE only, one logit scale of 1) on AntMaze; emb_dim 128
+# as DIFO's; policy [512]×3 (§5.1; SAC's ReLU); 3M env steps (official notes §4.1), the paper's 100
+# demos.
+format_version: 1
+name: antmaze-difo-uncond
+task: antmaze
+demos: {dataset: difo/antmaze/expert-v0, n_trajectories: 100}
+method:
+  name: difo-uncond
+  bce_weight: 1.0
+  mse_weight: 0.0
+  logit_scale: 1
+  emb_dim: 128
+  units: [256, 256, 256]
+  n_timesteps: 1000
+  reward_t_range: [250, 750]
+  n_reward_samples: 1
+  paired_noise: true
+  disc_lr: 1.0e-4
+  batch_size: 64
+  n_disc_updates_per_round: 8
+rl:
+  algo: sac
+  lr: 3.0e-4
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+  buffer_size: 1000000
+  learning_starts: 100
+  net_arch: [512, 512, 512]
+  n_envs: 8
+  train_freq: 8
+  gradient_steps: 8
+budget: {env_steps: 3000000}
+eval: {every: 10000, episodes: 20}
+seeds: [0, 1, 2, 3, 4]
+device: auto

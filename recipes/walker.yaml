@@ -1,0 +1,1 @@
+walker/difo.yaml

@@ -1,0 +1,31 @@
+# WAIfO on Walker (official notes §3, §5.3): discriminator [128]×5, discriminator lr 1e-5 on Walker
+# (official notes §5.3; the paper's table lists 1e-4 for AIRLfO); policy [512]×3 ReLU (§5.1); 5M env
+# steps (official notes §4.1).
+format_version: 1
+name: walker-waifo
+task: walker
+demos: {dataset: difo/walker/expert-v0, n_trajectories: 1}
+method:
+  name: waifo
+  hidden: [128, 128, 128, 128, 128]
+  epsilon: 1.0e-3
+  max_grad_norm: 1.0
+  disc_lr: 1.0e-5
+  batch_size: 64
+  n_disc_updates_per_round: 8
+rl:
+  algo: sac
+  lr: 3.0e-4
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+  buffer_size: 1000000
+  learning_starts: 100
+  net_arch: [512, 512, 512]
+  n_envs: 8
+  train_freq: 8
+  gradient_steps: 8
+budget: {env_steps: 5000000}
+eval: {every: 10000, episodes: 20}
+seeds: [0, 1, 2, 3, 4]
+device: auto
