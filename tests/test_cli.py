@@ -158,3 +158,9 @@ def test_eval_of_a_run_without_that_checkpoint(datasets_root: Path, tmp_path: Pa
     shutil.rmtree(run / "checkpoints" / "best")
     code, out = invoke("eval", str(run), "--checkpoint", "best")
     assert code == 2 and "no checkpoint 'best'" in " ".join(out.split()), out
+
+
+def test_train_expert_refuses_a_scripted_task(tmp_path: Path) -> None:
+    code, out = invoke("train-expert", "door", "--datasets", str(tmp_path))
+    assert code == 2 and "scripted expert" in out and "walker, antmaze" in out
+    assert not any(tmp_path.iterdir())
