@@ -1,10 +1,13 @@
-"""B2: env steps/s of DIFO-SAC vs plain SAC on the true reward, side by side in one process.
+"""B2: env steps/s of DIFO vs its plain RL backend on the true reward, side by side in one process.
 
-Both use the recipe's envs, networks and round schedule (n_envs × train_freq transitions, then
-gradient_steps SAC updates); DIFO adds its discriminator steps and replay-time relabelling.
-Prints the two speeds, their ratio and where DIFO's time goes (cProfile, cumulative seconds).
+Both use the recipe's envs, networks and round schedule (SAC: n_envs × train_freq transitions,
+then gradient_steps updates; PPO: one rollout, then its epochs); DIFO adds its discriminator
+steps and its rewards (SAC: replay-time relabelling; PPO: at collection). For one recipe it
+prints the two speeds, their ratio and where DIFO's time goes (cProfile, cumulative seconds);
+for several (one per task), a table of the three.
 
     python benchmarks/speed.py recipes/pointmaze.yaml --steps 12800
+    python benchmarks/speed.py recipes/{pointmaze,antmaze,fetchpush,door,walker,microwave}.yaml --steps 4096
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ WHERE = {  # label: (file suffix, function)
 }
 
 
-def plain_sac(recipe: recipes.Recipe, steps: int, device: str) -> float:
+def plain_rl(recipe: recipes.Recipe, steps: int, device: str) -> float:
     task, _ = load_task_demos(recipe, Path("datasets"))
     seed_everything(0)
     venv = make_vec_env(task, recipe.rl.n_envs, 0)
@@ -61,26 +64,46 @@ def difo(recipe: recipes.Recipe, steps: int, device: str, profile: bool) -> tupl
     return steps / elapsed, (pstats.Stats(prof) if prof else None)
 
 
+def load(path: Path, steps: int) -> recipes.Recipe:
+    # One evaluation episode at the very end: the comparison is about the training loop.
+    return recipes.load(path, [f"budget.env_steps={steps}", f"eval.every={10 * steps}", "eval.episodes=1"])
+
+
+def table(paths: list[Path], steps: int) -> None:
+    print(f"{steps} env steps per run, torch threads {torch.get_num_threads()}")
+    print("| task | backend | plain RL (steps/s) | DIFO (steps/s) | ratio |")
+    print("|---|---|---|---|---|")
+    for path in paths:
+        recipe = load(path, steps)
+        device = resolve_device(recipe.device)
+        base = plain_rl(recipe, steps, device)
+        ours, _ = difo(recipe, steps, device, profile=False)
+        print(f"| {recipe.task} | {recipe.rl.algo.upper()} | {base:.0f} | {ours:.0f} | {ours / base:.2f} |",
+              flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("recipe", type=Path)
+    parser.add_argument("recipe", type=Path, nargs="+")
     parser.add_argument("--steps", type=int, default=12_800)
     parser.add_argument("--threads", type=int, default=None)
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
-    # One evaluation episode at the very end: the comparison is about the training loop.
-    recipe = recipes.load(args.recipe, [f"budget.env_steps={args.steps}",
-                                        f"eval.every={10 * args.steps}", "eval.episodes=1"])
+    if len(args.recipe) > 1:
+        table(args.recipe, args.steps)
+        return
+    recipe = load(args.recipe[0], args.steps)
     device = resolve_device(recipe.device)
-    sac = plain_sac(recipe, args.steps, device)
+    base = plain_rl(recipe, args.steps, device)
     ours, _ = difo(recipe, args.steps, device, profile=False)
     _, stats = difo(recipe, args.steps, device, profile=True)
-    print(f"recipe {args.recipe}, {args.steps} env steps, device {device}, "
+    algo = recipe.rl.algo.upper()
+    print(f"recipe {args.recipe[0]}, {args.steps} env steps, device {device}, "
           f"torch threads {torch.get_num_threads()}")
-    print(f"plain SAC (true reward): {sac:8.1f} env steps/s")
-    print(f"DIFO-SAC               : {ours:8.1f} env steps/s")
-    print(f"ratio DIFO / SAC       : {ours / sac:8.2f}")
+    print(f"plain {algo} (true reward): {base:8.1f} env steps/s")
+    print(f"DIFO-{algo}               : {ours:8.1f} env steps/s")
+    print(f"ratio DIFO / {algo}       : {ours / base:8.2f}")
     assert stats is not None
     total = stats.total_tt  # type: ignore[attr-defined]
     print(f"where DIFO's time goes (profiled run, {total:.1f} s):")

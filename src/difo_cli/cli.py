@@ -5,13 +5,14 @@ from __future__ import annotations
 import math
 import shlex
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import numpy as np
 import typer
 from rich.console import Console
+from rich.live import Live
 from rich.progress import BarColumn, TaskID, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.progress import Progress as ProgressBar
 from rich.table import Table
@@ -20,7 +21,9 @@ from difo_cli.errors import DifoError
 
 if TYPE_CHECKING:
     from difo_cli.envs.experts.trained import TrainingProgress
+    from difo_cli.launch import SeedOutcome
     from difo_cli.methods.recording import Progress
+    from difo_cli.recipes import Recipe
     from difo_cli.rl.evaluation import EvalResult
     from difo_cli.runs import RunDir
 
@@ -169,8 +172,11 @@ def _progress_printer(bar: ProgressBar, task_id: TaskID) -> Callable[[Progress],
 def train(
     ctx: typer.Context,
     recipe_path: Annotated[Path, typer.Argument(metavar="RECIPE", help="Recipe YAML file.")],
-    seeds: Annotated[int | None, typer.Option(help="Run seeds 0..N-1, one after another.")] = None,
+    seeds: Annotated[int | None, typer.Option(help="Run N seeds: START..START+N-1.")] = None,
+    start_seed: Annotated[int, typer.Option(help="First seed for --seeds.")] = 0,
     seed: Annotated[int | None, typer.Option(help="Run this one seed.")] = None,
+    jobs: Annotated[int | None, typer.Option(
+        help="Seeds trained at once, each in its own process (default: one per CPU core).")] = None,
     set_: Annotated[list[str] | None, typer.Option("--set", help="Override: key.path=value.")] = None,
     collect_missing: Annotated[bool, typer.Option(
         "--collect", help="Collect the task's demos first if they are missing.")] = False,
@@ -179,28 +185,108 @@ def train(
 ) -> None:
     """Train a recipe for one or more seeds; each seed gets its own run directory."""
     with _user_errors():
-        from difo_cli import recipes
+        from difo_cli import launch, recipes
         from difo_cli.experiment import ensure_demos
-        from difo_cli.experiment import train as train_one
 
         if seeds is not None and seed is not None:
             raise DifoError("give either --seeds N or --seed S, not both")
+        if jobs is not None and jobs < 1:
+            raise DifoError(f"--jobs {jobs}: give at least 1")
         recipe = recipes.load(recipe_path, set_ or [])
-        seed_list = list(range(seeds)) if seeds is not None else [seed] if seed is not None else recipe.seeds
+        seed_list = (list(range(start_seed, start_seed + seeds)) if seeds is not None
+                     else [seed] if seed is not None else recipe.seeds)
         if collect_missing:
             ensure_demos(recipe, datasets, _command(ctx))
-        results = []
-        for s in seed_list:
-            columns = [TextColumn(f"seed {s}"), BarColumn(), TextColumn("{task.completed:>9,.0f}/"
-                       "{task.total:,.0f}"), TimeElapsedColumn(), TimeRemainingColumn(),
-                       TextColumn("{task.fields[info]}")]
-            with ProgressBar(*columns, console=console, transient=False) as bar:
-                tid = bar.add_task("train", total=recipe.budget.total, info="")
-                run, result = train_one(recipe, s, runs, datasets, _command(ctx),
-                                        _progress_printer(bar, tid))
-            console.print(f"seed {s}: {run.path}")
-            results.append((s, run, result))
-        _print_results(results, "final evaluation")
+        workers = min(jobs or launch.default_jobs(len(seed_list)), len(seed_list))
+        if workers == 1:
+            _train_in_process(recipe, seed_list, runs, datasets, _command(ctx))
+            return
+        threads = launch.threads_per_job(workers)
+        seed_jobs = [launch.SeedJob(recipe, s, runs, datasets, _command(ctx), threads) for s in seed_list]
+        console.print(f"{len(seed_list)} seeds, {workers} at a time, {threads} torch thread(s) each; "
+                      f"logs in {runs / recipe.name / 'logs'}")
+        board = _SeedBoard(seed_list, recipe.budget.total)
+        with Live(board.table(), console=console, auto_refresh=False,
+                  redirect_stdout=False) if console.is_terminal else nullcontext() as live:
+
+            def on_report(s: int, report: object) -> None:
+                line = board.update(s, report)
+                if live is not None:
+                    live.update(board.table(), refresh=True)
+                elif line:
+                    console.print(line, highlight=False)
+
+            outcomes = launch.run_local(seed_jobs, workers, on_report)
+        _print_outcomes(outcomes)
+
+
+def _train_in_process(recipe: Recipe, seed_list: list[int], runs: Path, datasets: Path, command: str) -> None:
+    from difo_cli.experiment import train as train_one
+
+    results = []
+    for s in seed_list:
+        columns = [TextColumn(f"seed {s}"), BarColumn(), TextColumn("{task.completed:>9,.0f}/"
+                   "{task.total:,.0f}"), TimeElapsedColumn(), TimeRemainingColumn(),
+                   TextColumn("{task.fields[info]}")]
+        with ProgressBar(*columns, console=console, transient=False) as bar:
+            tid = bar.add_task("train", total=recipe.budget.total, info="")
+            run, result = train_one(recipe, s, runs, datasets, command, _progress_printer(bar, tid))
+        console.print(f"seed {s}: {run.path}")
+        results.append((s, run, result))
+    _print_results(results, "final evaluation")
+
+
+class _SeedBoard:
+    """The live table of parallel seeds: state, progress, speed, last evaluation, run dir."""
+
+    def __init__(self, seed_list: list[int], total: int) -> None:
+        self.total = total
+        self.rows: dict[int, dict[str, str]] = {
+            s: {"state": "queued", "steps": "", "speed": "", "eval": "", "run": ""} for s in seed_list}
+        self.last_eval: dict[int, object] = {}
+
+    def update(self, seed: int, report: object) -> str | None:
+        """Record a report; returns a log line when an evaluation is new (for non-terminals)."""
+        from difo_cli.methods.recording import Progress
+
+        row = self.rows[seed]
+        if isinstance(report, Path):
+            row.update(state="running", run=str(report))
+            return None
+        if not isinstance(report, Progress):
+            return None
+        row.update(state="running", steps=f"{report.steps:,}/{report.total_steps:,}",
+                   speed=f"{report.steps_per_s:.0f} {report.unit.split()[-1]}/s")
+        e = report.last_eval
+        if e is None:
+            return None
+        row["eval"] = (f"success {e.success_rate:.1%}" if not math.isnan(e.success_rate)
+                       else f"return {e.return_mean:.3f}")
+        if self.last_eval.get(seed) is e or self.last_eval.get(seed) == e:
+            return None
+        self.last_eval[seed] = e
+        return f"seed {seed} {report.steps:>10,} {report.unit}  eval {row['eval']}"
+
+    def table(self) -> Table:
+        table = Table("seed", "state", "progress", "speed", "last eval", "run")
+        for s, row in self.rows.items():
+            table.add_row(str(s), row["state"], row["steps"], row["speed"], row["eval"], row["run"])
+        return table
+
+
+def _print_outcomes(outcomes: Sequence[SeedOutcome]) -> None:
+    from difo_cli.runs import RunDir
+
+    done = [(o.seed, RunDir(o.run_path), o.result) for o in outcomes
+            if o.error is None and o.run_path is not None and o.result is not None]
+    if done:
+        _print_results(done, "final evaluation")
+    failed = [o for o in outcomes if o.error is not None]
+    for o in failed:
+        err_console.print(f"[bold red]seed {o.seed} failed:[/] {o.error} (log: {o.log_path})",
+                          soft_wrap=True, highlight=False)
+    if failed:
+        raise typer.Exit(1)
 
 
 def _fmt(values: list[float], percent: bool = False) -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Protocol
@@ -78,7 +79,7 @@ def make_trainer(
 
 def train(
     recipe: Recipe, seed: int, runs_root: Path, datasets_root: Path, command: str,
-    progress: ProgressFn | None = None,
+    progress: ProgressFn | None = None, on_run_created: Callable[[RunDir], None] | None = None,
 ) -> tuple[RunDir, EvalResult]:
     """Train ``recipe`` with ``seed``; the run directory records everything, failures too."""
     device = resolve_device(recipe.device)
@@ -89,6 +90,8 @@ def train(
     torch.set_flush_denormal(True)
     task, demos = load_task_demos(recipe, datasets_root)
     run = RunDir.create(runs_root, recipe, seed, command, device)
+    if on_run_created is not None:
+        on_run_created(run)
     run.update_meta(demos={"dataset": recipe.demos.dataset, "n_trajectories": len(demos.trajectories),
                            "n_transitions": demos.n_transitions, "metadata": demos.metadata})
     trainer: Trainer | None = None

@@ -1,0 +1,134 @@
+"""Run several seeds at once, each in its own process and run directory.
+
+The local launcher is a process pool (``spawn``, so each seed starts from a clean interpreter);
+one seed failing never stops the others: its outcome says what went wrong and where its log is.
+Every job writes its output to ``<runs>/<recipe>/logs/s<seed>-<stamp>.log`` and reports progress
+through a queue, so the caller can draw one live table for all of them.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import queue
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from difo_cli.methods.recording import Progress
+from difo_cli.recipes import Recipe
+from difo_cli.rl.evaluation import EvalResult
+
+
+@dataclass(frozen=True)
+class SeedJob:
+    recipe: Recipe
+    seed: int
+    runs_root: Path
+    datasets_root: Path
+    command: str
+    torch_threads: int
+
+    def new_log_path(self) -> Path:
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        return self.runs_root / self.recipe.name / "logs" / f"s{self.seed}-{stamp}.log"
+
+
+@dataclass(frozen=True)
+class SeedOutcome:
+    seed: int
+    log_path: Path
+    run_path: Path | None = None
+    result: EvalResult | None = None
+    error: str | None = None
+
+
+# What a worker reports about its seed: a Progress while training, its run directory once
+# created, and its SeedOutcome at the end.
+Report = Progress | Path | SeedOutcome
+OnReport = Callable[[int, Progress | Path], None]
+
+
+def default_jobs(n_seeds: int) -> int:
+    """One seed per core, at most one per seed."""
+    return max(1, min(n_seeds, os.cpu_count() or 1))
+
+
+def threads_per_job(jobs: int) -> int:
+    return max(1, (os.cpu_count() or 1) // jobs)
+
+
+def run_seed(job: SeedJob, log_path: Path, reports: Any) -> SeedOutcome:
+    """Train one seed (in a worker): all output to ``log_path``, progress to ``reports``."""
+    import torch
+
+    from difo_cli.experiment import train
+
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    with open(log_path, "a", buffering=1) as log:
+        os.dup2(log.fileno(), 1)
+        os.dup2(log.fileno(), 2)
+        torch.set_num_threads(job.recipe.torch_threads or job.torch_threads)
+        last_put: list[Any] = [0.0, None]  # when, and with which evaluation
+
+        def report(p: Progress) -> None:
+            """At most two reports a second, but every new evaluation and the last step."""
+            now = time.monotonic()
+            if now - last_put[0] >= 0.5 or p.steps >= p.total_steps or p.last_eval is not last_put[1]:
+                last_put[:] = [now, p.last_eval]
+                reports.put((job.seed, p))
+
+        try:
+            run, result = train(job.recipe, job.seed, job.runs_root, job.datasets_root, job.command,
+                                report, on_run_created=lambda run: reports.put((job.seed, run.path)))
+        except Exception as err:
+            traceback.print_exc(file=log)
+            return SeedOutcome(job.seed, log_path, error=f"{type(err).__name__}: {err}")
+        print(f"seed {job.seed}: {run.path}", file=log)
+        return SeedOutcome(job.seed, log_path, run.path, result)
+
+
+def _worker(job: SeedJob, log_path: Path, reports: Any) -> None:
+    reports.put((job.seed, run_seed(job, log_path, reports)))
+
+
+def run_local(jobs: Sequence[SeedJob], workers: int, on_report: OnReport) -> list[SeedOutcome]:
+    """Run ``jobs``, at most ``workers`` at a time, each in its own process; outcomes in the
+    order of ``jobs``. A process that dies without reporting (killed, out of memory) is a
+    failed seed, and the others carry on."""
+    ctx = mp.get_context("spawn")
+    reports = ctx.Queue()
+    pending = list(jobs)
+    running: dict[int, tuple[Any, Path]] = {}
+    outcomes: dict[int, SeedOutcome] = {}
+    found_dead: set[int] = set()  # dead at one check; failed if still unreported at the next
+    while pending or running:
+        while pending and len(running) < workers:
+            job = pending.pop(0)
+            log_path = job.new_log_path()
+            proc = ctx.Process(target=_worker, args=(job, log_path, reports), daemon=False)
+            proc.start()
+            running[job.seed] = (proc, log_path)
+        try:
+            seed, report = reports.get(timeout=0.25)
+        except queue.Empty:
+            for seed, (proc, log_path) in list(running.items()):
+                if proc.is_alive():
+                    continue
+                if seed in found_dead:
+                    proc.join()
+                    outcomes[seed] = SeedOutcome(seed, log_path,
+                                                 error=f"worker died (exit code {proc.exitcode})")
+                    del running[seed]
+                found_dead.add(seed)
+            continue
+        if isinstance(report, SeedOutcome):
+            outcomes[seed] = report
+            proc, _ = running.pop(seed)
+            proc.join()
+        else:
+            on_report(seed, report)
+    return [outcomes[job.seed] for job in jobs]

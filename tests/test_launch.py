@@ -1,0 +1,55 @@
+"""Parallel seeds: real worker processes, one killed mid-run while the other finishes."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from difo_cli.runs import RunDir
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "recipes" / "smoke"
+
+
+def difo(*args: str) -> list[str]:
+    return [sys.executable, "-m", "difo_cli.cli", *args]
+
+
+def workers_of(pid: int) -> dict[int, int]:
+    """seed -> pid of the launcher's worker processes, read from the log file each holds open."""
+    found = {}
+    children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    for child in map(int, children):
+        for fd in Path(f"/proc/{child}/fd").iterdir():
+            target = os.readlink(fd) if fd.is_symlink() else ""
+            if "/logs/s" in target and target.endswith(".log"):
+                found[int(Path(target).name[1:].split("-")[0])] = child
+    return found
+
+
+def test_parallel_seeds_survive_a_killed_worker(tmp_path: Path) -> None:
+    runs = tmp_path / "runs"
+    cmd = difo("train", str(SMOKE / "sine-difo.yaml"), "--seeds", "2", "--start-seed", "5",
+               "--jobs", "2", "--runs", str(runs), "--set", "budget.env_steps=2048",
+               "--set", "eval.every=512")
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + 120
+    workers: dict[int, int] = {}
+    while time.monotonic() < deadline and len(workers) < 2:
+        time.sleep(0.2)
+        workers = workers_of(proc.pid)
+    assert set(workers) == {5, 6}, "both seeds should run at once"
+    os.kill(workers[6], signal.SIGKILL)
+    out, _ = proc.communicate(timeout=300)
+
+    assert proc.returncode == 1, out
+    assert "seed 6 failed: worker died (exit code -9)" in out and "/logs/s6-" in out
+    by_seed = {run.meta()["seed"]: run for run in RunDir.find(runs)}
+    assert by_seed[5].meta()["status"] == "finished"
+    assert by_seed[5].metrics()[-1]["env_steps"] >= 2048  # the survivor ran its whole budget
+    assert 6 not in by_seed or by_seed[6].meta()["status"] == "running"  # killed: never finished
+    logs = sorted((runs / "smoke-sine-difo" / "logs").iterdir())
+    assert [log.name.split("-")[0] for log in logs] == ["s5", "s6"]
+    assert "seed 5:" in logs[0].read_text()
