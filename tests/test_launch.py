@@ -37,10 +37,10 @@ def test_parallel_seeds_survive_a_killed_worker(tmp_path: Path) -> None:
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     deadline = time.monotonic() + 120
     workers: dict[int, int] = {}
-    while time.monotonic() < deadline and len(workers) < 2:
+    while time.monotonic() < deadline and (len(workers) < 2 or len(list(runs.glob("*/*/metrics.jsonl"))) < 2):
         time.sleep(0.2)
         workers = workers_of(proc.pid)
-    assert set(workers) == {5, 6}, "both seeds should run at once"
+    assert set(workers) == {5, 6}, "both seeds should run at once"  # and both have started training
     os.kill(workers[6], signal.SIGKILL)
     out, _ = proc.communicate(timeout=300)
 
@@ -49,7 +49,11 @@ def test_parallel_seeds_survive_a_killed_worker(tmp_path: Path) -> None:
     by_seed = {run.meta()["seed"]: run for run in RunDir.find(runs)}
     assert by_seed[5].meta()["status"] == "finished"
     assert by_seed[5].metrics()[-1]["env_steps"] >= 2048  # the survivor ran its whole budget
-    assert 6 not in by_seed or by_seed[6].meta()["status"] == "running"  # killed: never finished
+    # killed mid-run: never marked finished, and `difo runs` shows it stopped
+    assert by_seed[6].meta()["status"] == "running" and by_seed[6].status() == "stopped"
+    code = subprocess.run(difo("runs", str(runs)), cwd=ROOT, capture_output=True, text=True,
+                          env={**os.environ, "COLUMNS": "250"})
+    assert code.returncode == 0 and "finished" in code.stdout and "2,048/2,048" in code.stdout
     logs = sorted((runs / "smoke-sine-difo" / "logs").iterdir())
     assert [log.name.split("-")[0] for log in logs] == ["s5", "s6"]
     assert "seed 5:" in logs[0].read_text()

@@ -310,6 +310,32 @@ def _print_results(results: Sequence[tuple[object, RunDir, EvalResult]], title: 
     console.print(table)
 
 
+@app.command(name="runs")
+def runs_(
+    root: Annotated[Path, typer.Argument(help="A folder of runs (default: the runs root).")] = Path("runs"),
+) -> None:
+    """List runs: status, progress, last evaluation and the command that made each."""
+    with _user_errors():
+        from difo_cli.runs import RunDir
+
+        table = Table("run", "status", "progress", "last eval", "started", "command")
+        for run in RunDir.find(root):
+            meta, recipe, evals = run.meta(), run.recipe(), run.evals()
+            rows = run.metrics()
+            unit = recipe.budget.unit
+            done = int(rows[-1].get(unit, 0)) if rows else 0
+            last = ""
+            if evals:
+                e = evals[-1]
+                metric = (f"success {e['success_rate']:.1%}" if not math.isnan(e["success_rate"])
+                          else f"return {e['return_mean']:.3f}")
+                last = f"{metric} @ {int(e[unit]):,}"
+            table.add_row(str(run.path.relative_to(root) if run.path.is_relative_to(root) else run.path),
+                          run.status(), f"{done:,}/{recipe.budget.total:,}", last,
+                          str(meta.get("started", "")), str(meta.get("command", "")))
+        console.print(table)
+
+
 @app.command(name="eval")
 def eval_(
     run_dir: Annotated[Path, typer.Argument(help="A run directory, or a folder of runs (all seeds).")],

@@ -40,6 +40,11 @@ class BudgetConfig(_Frozen):
     batches: Annotated[int, Field(gt=0)] | None = None
 
     @property
+    def unit(self) -> str:
+        """What the budget counts, as metrics.jsonl and eval.csv name it."""
+        return "env_steps" if self.env_steps is not None else "batches"
+
+    @property
     def total(self) -> int:
         """The one budget that is set (``validate`` guarantees exactly one)."""
         value = self.env_steps if self.env_steps is not None else self.batches

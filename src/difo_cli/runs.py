@@ -10,7 +10,9 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 import random
+import socket
 import time
 from pathlib import Path
 from typing import Any
@@ -73,6 +75,7 @@ class RunDir:
             "difo_version": __version__, "git_revision": git_revision(), "command": command,
             "seed": seed, "device": device, "versions": package_versions(),
             "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "finished": None, "status": "running",
+            "host": socket.gethostname(), "pid": os.getpid(),
         })
         return run
 
@@ -145,6 +148,20 @@ class RunDir:
             raise RunError(f"{self.path}: no checkpoint '{name}' ({path} missing); the run may "
                            "have stopped before its first evaluation")
         return path
+
+    def status(self) -> str:
+        """``meta.json``'s status, except that a run marked running whose process is gone (on
+        this host) is ``stopped``: killed, or its machine went down."""
+        meta = self.meta()
+        status = str(meta["status"])
+        if status == "running" and meta.get("host") == socket.gethostname() and "pid" in meta:
+            try:
+                os.kill(int(meta["pid"]), 0)
+            except ProcessLookupError:
+                return "stopped"
+            except PermissionError:
+                pass
+        return status
 
     def metrics(self) -> list[dict[str, Any]]:
         path = self.path / "metrics.jsonl"
