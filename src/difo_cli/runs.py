@@ -60,6 +60,17 @@ class RunDir:
 
     def __init__(self, path: Path) -> None:
         self.path = path
+        self._events: Any = None  # the TensorBoard writer, opened by the first metric
+
+    def _tensorboard(self, step: int, scalars: dict[str, Any]) -> None:
+        """The same numbers as TensorBoard events under ``tb/`` (``tensorboard --logdir runs``)."""
+        if self._events is None:
+            from torch.utils.tensorboard import SummaryWriter
+
+            self._events = SummaryWriter(str(self.path / "tb"), flush_secs=10)
+        for key, value in scalars.items():
+            if isinstance(value, int | float) and not isinstance(value, bool):
+                self._events.add_scalar(key, value, step)
 
     @classmethod
     def create(cls, root: Path, recipe: Recipe, seed: int, command: str, device: str) -> RunDir:
@@ -110,11 +121,16 @@ class RunDir:
         self.write_meta({**self.meta(), **changes})
 
     def finish(self, status: str) -> None:
+        if self._events is not None:
+            self._events.close()
+            self._events = None
         self.update_meta(status=status, finished=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
 
     def append_metrics(self, row: dict[str, Any]) -> None:
         with open(self.path / "metrics.jsonl", "a") as f:
             f.write(json.dumps(row) + "\n")
+        step = next(row[k] for k in PROGRESS_COLUMNS if k in row)
+        self._tensorboard(int(step), {k: v for k, v in row.items() if k not in PROGRESS_COLUMNS})
 
     def append_eval(self, row: dict[str, Any]) -> None:
         path = self.path / "eval.csv"
@@ -125,6 +141,7 @@ class RunDir:
             if new:
                 writer.writeheader()
             writer.writerow({k: row[k] for k in columns})
+        self._tensorboard(int(row[columns[0]]), {f"eval/{k}": row[k] for k in EVAL_COLUMNS})
 
     def log(self, message: str) -> None:
         with open(self.path / "log.txt", "a") as f:
