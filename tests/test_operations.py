@@ -33,3 +33,35 @@ def test_tensorboard_events_hold_the_same_metrics(sine_run: RunDir) -> None:
     returns = events.Scalars("eval/return_mean")
     assert [e.step for e in returns] == [int(r["env_steps"]) for r in evals]
     assert [e.value for e in returns] == pytest.approx([r["return_mean"] for r in evals], rel=1e-6)
+
+
+def test_eval_video_decodes_with_one_frame_per_step(tmp_path: Path) -> None:
+    import cv2
+
+    from difo_cli.experiment import record_run_videos
+
+    recipe = recipes.load(SMOKE / "pointmaze-difo.yaml", [
+        "task=pointmaze-umaze", "demos.dataset=difo/pointmaze-umaze/expert-v0"])
+    run, _ = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    (path,) = record_run_videos(run, "last", 1, True, 7)
+    assert path == run.path / "videos" / "last-ep0.mp4"
+    video = cv2.VideoCapture(str(path))
+    frames = []
+    ok, frame = video.read()
+    while ok:
+        frames.append(frame)
+        ok, frame = video.read()
+    video.release()
+    horizon = 300
+    assert len(frames) == horizon + 1  # the reset frame, then one per step
+    assert frames[0].ndim == 3 and frames[0].std() > 0  # a real rendering, not a blank frame
+    assert not [p for p in path.parent.iterdir() if p.name.startswith(".tmp")]
+
+
+def test_video_of_a_task_without_rendering_is_a_clear_error(sine_run: RunDir) -> None:
+    from difo_cli.errors import RunError
+    from difo_cli.experiment import record_run_videos
+
+    with pytest.raises(RunError, match="no rgb_array rendering"):
+        record_run_videos(sine_run, "last", 1, True, 0)
+    assert not (sine_run.path / "videos").exists()

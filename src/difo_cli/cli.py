@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import shlex
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, nullcontext
@@ -18,6 +19,9 @@ from rich.progress import Progress as ProgressBar
 from rich.table import Table
 
 from difo_cli.errors import DifoError
+
+# MuJoCo tasks render headless (videos, pixel tasks) unless the user chose another backend.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 if TYPE_CHECKING:
     from difo_cli.envs.experts.trained import TrainingProgress
@@ -343,18 +347,25 @@ def eval_(
     checkpoint: Annotated[str, typer.Option(help="best or last.")] = "best",
     deterministic: Annotated[bool, typer.Option(help="Deterministic actions.")] = True,
     seed: Annotated[int, typer.Option(help="Seed of the evaluation envs.")] = 12345,
+    video: Annotated[bool, typer.Option(help="Also write mp4s to <run>/videos/ (MUJOCO_GL=egl).")] = False,
+    video_episodes: Annotated[int, typer.Option(help="Episodes per run to record with --video.")] = 1,
 ) -> None:
     """Reload runs from a checkpoint and report return and success."""
     with _user_errors():
-        from difo_cli.experiment import evaluate_run
+        from difo_cli.experiment import evaluate_run, record_run_videos
         from difo_cli.runs import RunDir
 
         if checkpoint not in ("best", "last"):
             raise DifoError(f"--checkpoint {checkpoint!r}: choose 'best' or 'last'")
+        if video and video_episodes < 1:
+            raise DifoError(f"--video-episodes {video_episodes}: give at least 1")
         results = []
         for run in RunDir.find(run_dir):
             result = evaluate_run(run, episodes, checkpoint, deterministic, seed)
             results.append((run.meta().get("seed", "?"), run, result))
+            if video:
+                for path in record_run_videos(run, checkpoint, video_episodes, deterministic, seed):
+                    console.print(f"video → {path}")
         _print_results(results, f"evaluation of '{checkpoint}' checkpoints")
 
 

@@ -124,6 +124,21 @@ def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) ->
     return agent
 
 
+def record_run_videos(run: RunDir, checkpoint: str, n_episodes: int, deterministic: bool,
+                      seed: int) -> list[Path]:
+    """mp4s of the checkpoint's policy in ``<run>/videos/<checkpoint>-ep<i>.mp4``."""
+    from difo_cli.rl.video import record_videos
+
+    agent = load_policy(run, checkpoint, 1, seed)
+    venv = agent.get_env()
+    try:
+        return record_videos(agent, task_of(run.recipe()), run.path / "videos", checkpoint, n_episodes,
+                             deterministic, seed)
+    finally:
+        if venv is not None:
+            venv.close()
+
+
 def evaluate_run(
     run: RunDir, episodes: int, checkpoint: str, deterministic: bool, seed: int
 ) -> EvalResult:
