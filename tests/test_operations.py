@@ -65,3 +65,32 @@ def test_video_of_a_task_without_rendering_is_a_clear_error(sine_run: RunDir) ->
     with pytest.raises(RunError, match="no rgb_array rendering"):
         record_run_videos(sine_run, "last", 1, True, 0)
     assert not (sine_run.path / "videos").exists()
+
+
+def test_plot_draws_one_panel_per_task_and_a_table(tmp_path: Path) -> None:
+    import csv
+
+    import matplotlib.image as mpimg
+    from typer.testing import CliRunner
+
+    from difo_cli.cli import app
+
+    runs = tmp_path / "runs"
+    for method in ("difo", "gaifo"):
+        recipe = recipes.load(SMOKE / f"sine-{method}.yaml")
+        for seed in (0, 1):
+            train(recipe, seed, runs, ROOT / "datasets", "pytest")
+    out = tmp_path / "fig" / "curves"
+    result = CliRunner().invoke(app, ["plot", str(runs / "*"), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "panels: sine" in result.output
+    assert mpimg.imread(out.with_suffix(".png")).ndim == 3
+    assert out.with_suffix(".pdf").read_bytes().startswith(b"%PDF")
+    rows = list(csv.DictReader(out.with_suffix(".csv").open()))
+    assert [(r["recipe"], r["seeds"], r["metric"]) for r in rows] == [
+        ("smoke-sine-difo", "2", "return"), ("smoke-sine-gaifo", "2", "return")]
+    for r in rows:  # final = mean over seeds of each run's last eval.csv row
+        recipe_runs = [RunDir(p.parent) for p in runs.glob(f"{r['recipe']}/*/recipe.yaml")]
+        finals = [run.evals()[-1]["return_mean"] for run in recipe_runs]
+        assert float(r["final_mean"]) == pytest.approx(sum(finals) / 2)
+    assert "| sine | smoke-sine-difo | 2 | return |" in out.with_suffix(".md").read_text()

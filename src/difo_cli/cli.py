@@ -8,7 +8,7 @@ import shlex
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, cast
 
 import numpy as np
 import typer
@@ -391,6 +391,37 @@ def generate(
         png = out.with_suffix(".png")
         plot_generated(out, png)
         console.print(f"generated states → {out}\nfigure → {png}")
+
+
+@app.command()
+def plot(
+    runs_or_globs: Annotated[list[str], typer.Argument(
+        metavar="RUNS...", help="Run directories, folders of runs, or glob patterns.")],
+    metric: Annotated[str, typer.Option(help="success, return, or auto (success where recorded).")] = "auto",
+    out: Annotated[Path, typer.Option(help="Output stem: writes .png, .pdf, .md and .csv.")] = Path(
+        "plots/curves"),
+) -> None:
+    """Learning curves (Fig. 3/4 layout): one panel per task, mean ± std over seeds per recipe,
+    the expert dashed; plus a table of final and best evaluations."""
+    with _user_errors():
+        import glob
+
+        from difo_cli.curves import Metric, collect_curves, summary_table
+        from difo_cli.files import atomic_write_bytes
+        from difo_cli.plots import plot_learning_curves
+        from difo_cli.runs import RunDir
+
+        if metric not in ("auto", "success", "return"):
+            raise DifoError(f"--metric {metric!r}: choose success, return or auto")
+        paths = [Path(p) for pattern in runs_or_globs for p in (sorted(glob.glob(pattern)) or [pattern])]
+        runs = {run.path.resolve(): run for p in paths for run in RunDir.find(p)}
+        curves = collect_curves(list(runs.values()), cast("Metric", metric))
+        panels = plot_learning_curves(curves, out)
+        markdown, table_csv = summary_table(curves)
+        atomic_write_bytes(out.with_suffix(".md"), markdown.encode())
+        atomic_write_bytes(out.with_suffix(".csv"), table_csv.encode())
+        console.print(markdown, highlight=False, markup=False, soft_wrap=True)
+        console.print(f"{len(runs)} runs, panels: {', '.join(panels)} → {out}.png, .pdf, .md, .csv")
 
 
 @app.command(name="plot-reward")

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -11,6 +13,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import LogNorm, SymLogNorm
 from matplotlib.patches import Rectangle
+
+from difo_cli.files import atomic_write_bytes
+
+if TYPE_CHECKING:
+    from difo_cli.curves import Curve
 
 
 def plot_generated(npz: Path, out: Path) -> list[str]:
@@ -79,3 +86,31 @@ def plot_reward(npzs: list[Path], out: Path) -> list[str]:
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return [t for t, _ in panels]
+
+
+def plot_learning_curves(curves: list[Curve], out_stem: Path) -> list[str]:
+    """Fig. 3/4 layout: one panel per task, mean ± 1 std over seeds per recipe, the expert's level
+    dashed; writes ``<out_stem>.png`` and ``.pdf`` and returns the panel titles."""
+    tasks = sorted({c.task for c in curves})
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.2 * len(tasks), 3.4), squeeze=False)
+    for ax, task in zip(axes[0], tasks, strict=True):
+        mine = [c for c in curves if c.task == task]
+        for c in mine:
+            mean, std = c.values.mean(axis=0), c.values.std(axis=0)
+            (line,) = ax.plot(c.steps, mean, label=f"{c.label} (n={c.n_seeds})")
+            ax.fill_between(c.steps, mean - std, mean + std, color=line.get_color(), alpha=0.2)
+        experts = {c.expert for c in mine if c.expert is not None}
+        for level in experts:
+            ax.axhline(level, color="k", ls="--", lw=1, label="expert")
+        metric = mine[0].metric
+        ax.set(title=task, xlabel=mine[0].unit.replace("_", " "),
+               ylabel="success rate" if metric == "success" else "return")
+        ax.legend(fontsize=7)
+    fig.suptitle("mean ± 1 std over seeds", fontsize=9)
+    fig.tight_layout()
+    for fmt in ("png", "pdf"):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, dpi=120)
+        atomic_write_bytes(out_stem.with_suffix(f".{fmt}"), buf.getvalue())
+    plt.close(fig)
+    return tasks
