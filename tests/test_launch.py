@@ -7,6 +7,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from difo_cli.runs import RunDir
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,3 +59,46 @@ def test_parallel_seeds_survive_a_killed_worker(tmp_path: Path) -> None:
     logs = sorted((runs / "smoke-sine-difo" / "logs").iterdir())
     assert [log.name.split("-")[0] for log in logs] == ["s5", "s6"]
     assert "seed 5:" in logs[0].read_text()
+
+
+PPO = "rl={algo: ppo, n_envs: 4, n_steps: 64, batch_size: 64, n_epochs: 2, net_arch: [32, 32]}"
+
+
+@pytest.mark.parametrize("backend", ["sac", "ppo"])
+def test_killed_run_resumes_to_its_budget_without_duplicate_rows(backend: str, tmp_path: Path) -> None:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    runs = tmp_path / "runs"
+    overrides = ["budget.env_steps=4096", "checkpoint.every=1024", "eval.every=512"]
+    if backend == "ppo":
+        overrides.append(PPO)
+    cmd = difo("train", str(SMOKE / "sine-difo.yaml"), "--runs", str(runs),
+               *[a for o in overrides for a in ("--set", o)])
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list(runs.glob("*/*/checkpoints/resume/state.json")):
+        time.sleep(0.1)
+    (run_path,) = [p.parents[2] for p in runs.glob("*/*/checkpoints/resume/state.json")]
+    run = RunDir(run_path)
+    while time.monotonic() < deadline and run.metrics()[-1]["env_steps"] < 1600:
+        time.sleep(0.05)  # past the resume point, so there are rows to roll back
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert run.meta()["status"] == "running" and run.status() == "stopped"
+    assert run.metrics()[-1]["env_steps"] < 4096
+
+    done = subprocess.run(difo("train", "--resume", str(run_path)), cwd=ROOT, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    meta = run.meta()
+    assert meta["status"] == "finished" and len(meta["resumed"]) == 1
+    steps = [r["env_steps"] for r in run.metrics()]
+    assert steps == sorted(set(steps)) and steps[-1] == 4096  # continuous, no duplicates
+    assert [int(r["env_steps"]) for r in run.evals()] == list(range(512, 4097, 512))
+    events = EventAccumulator(str(run_path / "tb"))
+    events.Reload()
+    assert [e.step for e in events.Scalars("eval/return_mean")] == list(range(512, 4097, 512))
+    assert not [p for p in run_path.rglob("*") if p.name.startswith(".tmp")]
+    again = subprocess.run(difo("train", "--resume", str(run_path)), cwd=ROOT, capture_output=True,
+                           text=True)
+    assert again.returncode == 2 and "has finished" in again.stderr

@@ -175,7 +175,9 @@ def _progress_printer(bar: ProgressBar, task_id: TaskID) -> Callable[[Progress],
 @app.command()
 def train(
     ctx: typer.Context,
-    recipe_path: Annotated[Path, typer.Argument(metavar="RECIPE", help="Recipe YAML file.")],
+    recipe_path: Annotated[Path | None, typer.Argument(metavar="RECIPE", help="Recipe YAML file.")] = None,
+    resume: Annotated[Path | None, typer.Option(
+        help="Continue this stopped run from its last resume point instead (no RECIPE).")] = None,
     seeds: Annotated[int | None, typer.Option(help="Run N seeds: START..START+N-1.")] = None,
     start_seed: Annotated[int, typer.Option(help="First seed for --seeds.")] = 0,
     seed: Annotated[int | None, typer.Option(help="Run this one seed.")] = None,
@@ -192,6 +194,14 @@ def train(
         from difo_cli import launch, recipes
         from difo_cli.experiment import ensure_demos
 
+        if resume is not None:
+            if recipe_path is not None or seeds is not None or seed is not None or set_:
+                raise DifoError("--resume RUN_DIR continues that run as it was recorded; give no "
+                                "RECIPE, --seed(s) or --set with it")
+            _resume(resume, datasets, _command(ctx))
+            return
+        if recipe_path is None:
+            raise DifoError("give a RECIPE to train, or --resume RUN_DIR")
         if seeds is not None and seed is not None:
             raise DifoError("give either --seeds N or --seed S, not both")
         if jobs is not None and jobs < 1:
@@ -222,6 +232,21 @@ def train(
 
             outcomes = launch.run_local(seed_jobs, workers, on_report)
         _print_outcomes(outcomes)
+
+
+def _resume(run_dir: Path, datasets: Path, command: str) -> None:
+    from difo_cli.experiment import resume
+    from difo_cli.runs import RunDir
+
+    run = RunDir.open(run_dir)
+    recipe = run.recipe()
+    columns = [TextColumn(f"resume seed {run.meta().get('seed')}"), BarColumn(),
+               TextColumn("{task.completed:>9,.0f}/{task.total:,.0f}"), TimeElapsedColumn(),
+               TimeRemainingColumn(), TextColumn("{task.fields[info]}")]
+    with ProgressBar(*columns, console=console, transient=False) as bar:
+        tid = bar.add_task("train", total=recipe.budget.total, info="")
+        result = resume(run, datasets, command, _progress_printer(bar, tid))
+    _print_results([(run.meta().get("seed", "?"), run, result)], "final evaluation")
 
 
 def _train_in_process(recipe: Recipe, seed_list: list[int], runs: Path, datasets: Path, command: str) -> None:

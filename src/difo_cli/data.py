@@ -9,9 +9,6 @@ Learning-from-observation methods only ever see :class:`ObsPairs`; actions stay 
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import uuid
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -20,7 +17,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from difo_cli.errors import DataError
-from difo_cli.files import atomic_save_npz
+from difo_cli.files import atomic_dir, atomic_save_npz
 
 FORMAT_VERSION = 1
 Flatten = Callable[[Any], np.ndarray]
@@ -107,26 +104,6 @@ class DemoSet:
 # --------------------------------------------------------------------------- writing
 
 
-def _atomic_dir(final: Path, force: bool, write: Callable[[Path], None]) -> None:
-    """Build a directory next to ``final`` and rename it into place only when complete."""
-    if final.exists() and not force:
-        raise DataError(f"{final} already exists; pass --force to overwrite it")
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.parent / f".tmp-{final.name}-{uuid.uuid4().hex[:8]}"
-    try:
-        write(tmp)
-        if final.exists():
-            old = final.parent / f".tmp-old-{final.name}-{uuid.uuid4().hex[:8]}"
-            os.replace(final, old)
-            os.replace(tmp, final)
-            shutil.rmtree(old)
-        else:
-            os.replace(tmp, final)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
-
-
 def save_minari(
     demos: DemoSet, path: Path, dataset_id: str, observation_space: Any, action_space: Any,
     force: bool = False,
@@ -164,7 +141,9 @@ def save_minari(
             "difo": json.dumps(meta),
         })
 
-    _atomic_dir(path, force, write)
+    if path.exists() and not force:
+        raise DataError(f"{path} already exists; pass --force to overwrite it")
+    atomic_dir(path, write)
 
 
 def save_npz(demos: DemoSet, path: Path, force: bool = False) -> None:

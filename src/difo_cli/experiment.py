@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import socket
+import time
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
@@ -77,37 +80,72 @@ def make_trainer(
     return AdversarialTrainer(recipe, task, demos, discriminator, seed, device, run, progress)
 
 
-def train(
-    recipe: Recipe, seed: int, runs_root: Path, datasets_root: Path, command: str,
-    progress: ProgressFn | None = None, on_run_created: Callable[[RunDir], None] | None = None,
-) -> tuple[RunDir, EvalResult]:
-    """Train ``recipe`` with ``seed``; the run directory records everything, failures too."""
+def _prepare(recipe: Recipe) -> str:
+    """Per-process settings of a training run; returns its device."""
     device = resolve_device(recipe.device)
     if recipe.torch_threads:
         torch.set_num_threads(recipe.torch_threads)
     # Weights that L2 decay or tiny gradients push below 1e-38 become subnormal, and CPU matmuls
     # on them run several times slower (BCO's policy slowed 2× within 20 iterations); flush them.
     torch.set_flush_denormal(True)
+    return device
+
+
+def _run_trainer(run: RunDir, learn: Callable[[], EvalResult], trainer: Trainer) -> EvalResult:
+    """Train; the run directory records the outcome, failures too."""
+    try:
+        result = learn()
+    except BaseException as err:
+        run.log(f"failed: {type(err).__name__}: {err}")
+        run.finish("failed")
+        raise
+    finally:
+        trainer.close()
+    run.finish("finished")
+    return result
+
+
+def train(
+    recipe: Recipe, seed: int, runs_root: Path, datasets_root: Path, command: str,
+    progress: ProgressFn | None = None, on_run_created: Callable[[RunDir], None] | None = None,
+) -> tuple[RunDir, EvalResult]:
+    """Train ``recipe`` with ``seed`` into a new run directory."""
+    device = _prepare(recipe)
     task, demos = load_task_demos(recipe, datasets_root)
     run = RunDir.create(runs_root, recipe, seed, command, device)
     if on_run_created is not None:
         on_run_created(run)
     run.update_meta(demos={"dataset": recipe.demos.dataset, "n_trajectories": len(demos.trajectories),
                            "n_transitions": demos.n_transitions, "metadata": demos.metadata})
-    trainer: Trainer | None = None
     try:
         seed_everything(seed)
         trainer = make_trainer(recipe, task, demos, seed, device, run, progress)
-        result = trainer.learn()
     except BaseException as err:
         run.log(f"failed: {type(err).__name__}: {err}")
         run.finish("failed")
         raise
-    finally:
-        if trainer is not None:
-            trainer.close()
-    run.finish("finished")
-    return run, result
+    return run, _run_trainer(run, trainer.learn, trainer)
+
+
+def resume(run: RunDir, datasets_root: Path, command: str,
+           progress: ProgressFn | None = None) -> EvalResult:
+    """Continue a stopped (killed) or failed run from its last resume point, in place."""
+    status = run.status()
+    if status in ("running", "finished"):
+        why = "is still running" if status == "running" else "has finished"
+        raise RunError(f"{run.path} {why}; --resume continues a stopped or failed run")
+    recipe, meta = run.recipe(), run.meta()
+    if METHODS[recipe.method.name].trainer != "adversarial":
+        raise RunError(f"{run.path}: --resume continues the adversarial methods (SAC or PPO); "
+                       f"{recipe.method.name} runs are short, train them again")
+    device = _prepare(recipe)
+    task, demos = load_task_demos(recipe, datasets_root)
+    trainer = make_trainer(recipe, task, demos, int(meta["seed"]), device, run, progress)
+    assert isinstance(trainer, AdversarialTrainer)
+    run.update_meta(status="running", finished=None, host=socket.gethostname(), pid=os.getpid(),
+                    resumed=[*meta.get("resumed", []), {"command": command,
+                                                        "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}])
+    return _run_trainer(run, lambda: trainer.learn(resume_from=run), trainer)
 
 
 def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) -> BaseAlgorithm:

@@ -59,6 +59,13 @@ class EvalConfig(_Frozen):
     deterministic: bool = True
 
 
+class CheckpointConfig(_Frozen):
+    every: Annotated[int, Field(gt=0)] = Field(
+        default=100_000, description="Write a resume point (checkpoints/resume/) every this many "
+        "env steps; `difo train --resume RUN` continues from the last one."
+    )
+
+
 class Recipe(_Frozen):
     format_version: Literal[1] = FORMAT_VERSION
     name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
@@ -68,6 +75,7 @@ class Recipe(_Frozen):
     rl: RLConfig
     budget: BudgetConfig
     eval: EvalConfig = EvalConfig()
+    checkpoint: CheckpointConfig = CheckpointConfig()
     log_every: Annotated[int, Field(gt=0)] = 2_000
     seeds: list[int] = [0]
     device: Literal["auto", "cpu", "cuda"] = "auto"

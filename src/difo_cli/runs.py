@@ -12,8 +12,10 @@ import io
 import json
 import os
 import random
+import shutil
 import socket
 import time
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +24,7 @@ import torch
 
 from difo_cli import __version__, recipes
 from difo_cli.errors import RunError
-from difo_cli.files import atomic_write_bytes
+from difo_cli.files import atomic_dir, atomic_write_bytes
 from difo_cli.recipes import Recipe
 from difo_cli.versions import git_revision, package_versions
 
@@ -61,13 +63,14 @@ class RunDir:
     def __init__(self, path: Path) -> None:
         self.path = path
         self._events: Any = None  # the TensorBoard writer, opened by the first metric
+        self._purge_step: int | None = None  # on resume: drop events logged after the resume point
 
     def _tensorboard(self, step: int, scalars: dict[str, Any]) -> None:
         """The same numbers as TensorBoard events under ``tb/`` (``tensorboard --logdir runs``)."""
         if self._events is None:
             from torch.utils.tensorboard import SummaryWriter
 
-            self._events = SummaryWriter(str(self.path / "tb"), flush_secs=10)
+            self._events = SummaryWriter(str(self.path / "tb"), flush_secs=10, purge_step=self._purge_step)
         for key, value in scalars.items():
             if isinstance(value, int | float) and not isinstance(value, bool):
                 self._events.add_scalar(key, value, step)
@@ -172,13 +175,68 @@ class RunDir:
         meta = self.meta()
         status = str(meta["status"])
         if status == "running" and meta.get("host") == socket.gethostname() and "pid" in meta:
+            stat = Path(f"/proc/{int(meta['pid'])}/stat")
             try:
                 os.kill(int(meta["pid"]), 0)
+                if stat.exists() and stat.read_text().rsplit(")", 1)[-1].split()[0] == "Z":
+                    return "stopped"  # killed, not yet reaped by its parent
             except ProcessLookupError:
                 return "stopped"
-            except PermissionError:
+            except (PermissionError, OSError):
                 pass
         return status
+
+    # ----------------------------------------------------------------- resume points
+
+    RESUME = "resume"
+
+    def save_resume_point(self, step: int, tensors: dict[str, Any], arrays: dict[str, np.ndarray],
+                          state: dict[str, Any]) -> None:
+        """``checkpoints/resume/``: everything a killed run needs to continue from ``step``,
+        with copies of the best/last checkpoints as they were then, swapped in as one directory
+        so a kill mid-write leaves the previous resume point whole."""
+
+        def write(tmp: Path) -> None:
+            tmp.mkdir(parents=True)
+            buf = io.BytesIO()
+            torch.save(tensors, buf)
+            (tmp / "state.pt").write_bytes(buf.getvalue())
+            with open(tmp / "arrays.npz", "wb") as f:
+                np.savez(f, allow_pickle=False, **arrays)
+            for name in ("best", "last"):
+                if self.checkpoint_dir(name).is_dir():
+                    shutil.copytree(self.checkpoint_dir(name), tmp / name)
+            (tmp / "state.json").write_text(json.dumps({"step": step, **state}, indent=1) + "\n")
+
+        atomic_dir(self.checkpoint_dir(self.RESUME), write)
+
+    def load_resume_point(self) -> tuple[dict[str, Any], dict[str, np.ndarray], dict[str, Any]]:
+        where = self.checkpoint_dir(self.RESUME)
+        if not (where / "state.json").is_file():
+            raise RunError(f"{self.path}: no resume point (checkpoints/resume/); the run stopped "
+                           "before its first one (recipe key checkpoint.every); train it again")
+        tensors = torch.load(where / "state.pt", map_location="cpu", weights_only=True)
+        with np.load(where / "arrays.npz", allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+        return tensors, arrays, json.loads((where / "state.json").read_text())
+
+    def rewind(self, step: int, unit: str) -> None:
+        """Forget what was recorded after ``step``: metrics and eval rows, TensorBoard events,
+        and best/last checkpoints newer than the resume point (restored from its copies)."""
+        rows = [r for r in self.metrics() if r.get(unit, 0) <= step]
+        atomic_write_text(self.path / "metrics.jsonl", "".join(json.dumps(r) + "\n" for r in rows))
+        eval_path = self.path / "eval.csv"
+        if eval_path.exists():
+            lines = eval_path.read_text().splitlines(keepends=True)
+            kept = [lines[0]] + [ln for ln in lines[1:] if float(ln.split(",", 1)[0]) <= step]
+            atomic_write_text(eval_path, "".join(kept))
+        saved = self.checkpoint_dir(self.RESUME)
+        for name in ("best", "last"):
+            if (saved / name).is_dir():
+                atomic_dir(self.checkpoint_dir(name), partial(shutil.copytree, saved / name))
+            elif self.checkpoint_dir(name).is_dir():
+                shutil.rmtree(self.checkpoint_dir(name))
+        self._purge_step = step + 1
 
     def metrics(self) -> list[dict[str, Any]]:
         path = self.path / "metrics.jsonl"

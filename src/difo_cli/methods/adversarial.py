@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections import defaultdict
 from typing import Any, Protocol
 
+import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
@@ -27,11 +28,19 @@ from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec
 from difo_cli.methods.base import AdversarialConfig, Discriminator, FrozenReward, TransitionBatch
 from difo_cli.methods.recording import ProgressFn, Recorder, mean_or_nan
+from difo_cli.methods.resume import (
+    agent_state,
+    replay_arrays,
+    restore_agent,
+    restore_replay,
+    restore_rng,
+    rng_state,
+)
 from difo_cli.recipes import Recipe
 from difo_cli.rl.agents import SACConfig, SupervisedPolicyConfig, build_agent, make_vec_env
 from difo_cli.rl.evaluation import EvalResult
 from difo_cli.rl.relabel import RelabelingReplayBuffer
-from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv
+from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv, TransitionHistory
 from difo_cli.runs import RunDir
 
 
@@ -45,6 +54,13 @@ class AgentTransitions(Protocol):
 
 class ExpertSampler:
     """Endless shuffled, drop-last minibatches of expert (s, s') pairs, on ``device``."""
+
+    def state(self) -> dict[str, Any]:
+        return {"generator": self.generator.get_state(), "order": self._order, "pos": self._pos}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        self.generator.set_state(state["generator"])
+        self._order, self._pos = state["order"], state["pos"]
 
     def __init__(self, demos: DemoSet, batch_size: int, seed: int, device: str) -> None:
         pairs = demos.obs_pairs()
@@ -81,6 +97,8 @@ class AdversarialTrainer:
             raise ValueError("adversarial training needs an adversarial method, budget.env_steps "
                              "and rl.algo sac or ppo")
         self.recipe, self.task, self.total_steps = recipe, task, recipe.budget.env_steps
+        self.seed, self.run = seed, run
+        self.resumed = False
         self.config: AdversarialConfig = config
         self.discriminator = discriminator.to(device)
         self.disc_optimizer = torch.optim.Adam(
@@ -162,13 +180,71 @@ class AdversarialTrainer:
         return self.recorder.evaluate(self.agent, steps, {"policy": self.agent.policy,
                                                           "discriminator": self.discriminator})
 
-    def learn(self) -> EvalResult:
-        """Train for the recipe's budget; evaluate every ``eval.every`` steps and at the end."""
+    def save_resume_point(self, callback: _RoundCallback) -> None:
+        """Called at the start of a rollout, when the previous round (its agent update too) is
+        complete."""
+        if self.run is None:
+            return
+        steps = self.agent.num_timesteps
+        tensors = {"agent": agent_state(self.agent), "discriminator": self.discriminator.state_dict(),
+                   "disc_optimizer": self.disc_optimizer.state_dict(), "expert": self.expert.state(),
+                   "rng": rng_state(), "disc_sums": dict(callback.disc_sums),
+                   "disc_rounds": callback.disc_rounds}
+        arrays: dict[str, np.ndarray] = {}
+        state: dict[str, Any] = {"recorder": self.recorder.state()}
+        if isinstance(self.agent_transitions, RelabelingReplayBuffer):
+            arrays, state["replay"] = replay_arrays(self.agent_transitions)
+        elif isinstance(self.agent_transitions, TransitionHistory):
+            h = self.agent_transitions
+            arrays = {"history/obs": h.obs, "history/next_obs": h.next_obs}
+            state["history"] = {"pos": h.pos, "full": h.full}
+        if isinstance(self.venv, VecNormalize):
+            rms = self.venv.ret_rms
+            arrays |= {"ret_rms/mean": np.asarray(rms.mean), "ret_rms/var": np.asarray(rms.var),
+                       "ret_rms/count": np.asarray(rms.count)}
+        self.run.save_resume_point(steps, tensors, arrays, state)
+        self.run.log(f"resume point at {steps} env steps")
+
+    def restore(self, run: RunDir) -> tuple[dict[str, float], int]:
+        """Continue from the run's resume point; returns the round callback's partial sums."""
+        tensors, arrays, state = run.load_resume_point()
+        restore_agent(self.agent, tensors["agent"])
+        self.discriminator.load_state_dict(tensors["discriminator"])
+        self.disc_optimizer.load_state_dict(tensors["disc_optimizer"])
+        self.expert.restore(tensors["expert"])
+        self.recorder.restore(state["recorder"])
+        if "replay" in state and isinstance(self.agent_transitions, RelabelingReplayBuffer):
+            restore_replay(self.agent_transitions, arrays, state["replay"])
+        if "history" in state and isinstance(self.agent_transitions, TransitionHistory):
+            h = self.agent_transitions
+            h.obs[:], h.next_obs[:] = arrays["history/obs"], arrays["history/next_obs"]
+            h.pos, h.full = state["history"]["pos"], state["history"]["full"]
+        if isinstance(self.venv, VecNormalize):
+            rms = self.venv.ret_rms
+            rms.mean, rms.var = arrays["ret_rms/mean"], arrays["ret_rms/var"]
+            rms.count = float(arrays["ret_rms/count"])
         if isinstance(self.discriminator, FrozenReward):
-            self.pretrain(self.discriminator)
+            self.discriminator.requires_grad_(False)
+        steps = int(state["step"])
+        run.rewind(steps, "env_steps")
+        restore_rng(tensors["rng"])
+        self.venv.seed(self.seed + steps)  # fresh episodes, seeded by where the run resumes
+        self.resumed = True
+        return tensors["disc_sums"], tensors["disc_rounds"]
+
+    def learn(self, resume_from: RunDir | None = None) -> EvalResult:
+        """Train for the recipe's budget (the rest of it, from a resume point); evaluate every
+        ``eval.every`` steps and at the end."""
         callback = _RoundCallback(self)
-        self.agent.learn(total_timesteps=self.total_steps, callback=callback,
-                         log_interval=None)  # type: ignore[arg-type]
+        if resume_from is not None:
+            sums, callback.disc_rounds = self.restore(resume_from)
+            callback.disc_sums.update(sums)
+        elif isinstance(self.discriminator, FrozenReward):
+            self.pretrain(self.discriminator)
+        remaining = self.total_steps - self.agent.num_timesteps
+        if remaining > 0:
+            self.agent.learn(total_timesteps=remaining, callback=callback, log_interval=None,  # type: ignore[arg-type]
+                             reset_num_timesteps=not self.resumed)
         steps = self.agent.num_timesteps
         if self.recorder.last_log_step != steps:
             callback.write_metrics()
@@ -192,6 +268,10 @@ class _RoundCallback(BaseCallback):
 
     def _on_step(self) -> bool:
         return True
+
+    def _on_rollout_start(self) -> None:
+        if self.trainer.recorder.checkpoint_due(self.num_timesteps):
+            self.trainer.save_resume_point(self)
 
     def _on_rollout_end(self) -> None:
         t, rec = self.trainer, self.trainer.recorder

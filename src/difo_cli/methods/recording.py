@@ -64,6 +64,7 @@ class Recorder:
         self.last_log_step = -1
         self.next_log = recipe.log_every
         self.next_eval = recipe.eval.every
+        self.next_checkpoint = recipe.checkpoint.every
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.start
@@ -76,6 +77,30 @@ class Recorder:
 
     def eval_due(self, steps: int) -> bool:
         return steps >= self.next_eval
+
+    def checkpoint_due(self, steps: int) -> bool:
+        """A resume point is due; the caller saves one and the next is scheduled."""
+        if steps < self.next_checkpoint:
+            return False
+        while self.next_checkpoint <= steps:
+            self.next_checkpoint += self.recipe.checkpoint.every
+        return True
+
+    def state(self) -> dict[str, Any]:
+        """The schedule and the best metric so far, for a resume point."""
+        return {"elapsed": self.elapsed(), "best_metric": self.best_metric,
+                "last_eval": None if self.last_eval is None else list(self.last_eval),
+                "last_eval_step": self.last_eval_step, "last_log_step": self.last_log_step,
+                "next_log": self.next_log, "next_eval": self.next_eval,
+                "next_checkpoint": self.next_checkpoint}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        self.start = time.perf_counter() - state["elapsed"]
+        self.best_metric = state["best_metric"]
+        self.last_eval = None if state["last_eval"] is None else EvalResult(*state["last_eval"])
+        self.last_eval_step, self.last_log_step = state["last_eval_step"], state["last_log_step"]
+        self.next_log, self.next_eval = state["next_log"], state["next_eval"]
+        self.next_checkpoint = state["next_checkpoint"]
 
     def write_metrics(self, steps: int, row: dict[str, Any]) -> None:
         """Append ``row`` under ``steps`` (with wall time) and schedule the next log."""

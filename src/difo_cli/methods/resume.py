@@ -1,0 +1,96 @@
+"""The state a resume point holds beyond the networks: SB3's counters, optimisers, replay
+buffer and episode statistics, and the global RNGs. Everything is tensors, plain Python values
+or NumPy arrays, so it loads with ``weights_only=True`` and ``allow_pickle=False``.
+
+What is not restored is the envs' mid-episode state (MuJoCo's, the time limits'): a resumed run
+starts fresh episodes, with the env seeds offset by the step count so that it is reproducible.
+"""
+
+from __future__ import annotations
+
+import random
+from collections import deque
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.buffers import ReplayBuffer
+
+REPLAY_ARRAYS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
+
+
+def rng_state() -> dict[str, Any]:
+    np_state = np.random.get_state(legacy=False)
+    return {
+        "python": random.getstate(),
+        "numpy": {"state": {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                            for k, v in np_state["state"].items()},
+                  **{k: v for k, v in np_state.items() if k != "state"}},
+        "torch": torch.get_rng_state(),
+        "cuda": torch.cuda.get_rng_state_all() if torch.cuda.is_available() else [],
+    }
+
+
+def restore_rng(state: dict[str, Any]) -> None:
+    version, internal, gauss = state["python"]
+    random.setstate((version, tuple(internal), gauss))
+    np_state = dict(state["numpy"])
+    np_state["state"] = {k: (np.asarray(v, np.uint32) if k == "key" else v)
+                         for k, v in np_state["state"].items()}
+    np.random.set_state(np_state)
+    torch.set_rng_state(state["torch"])
+    if state["cuda"] and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["cuda"])
+
+
+def _optimizers(agent: SAC | PPO) -> dict[str, torch.optim.Optimizer]:
+    if isinstance(agent, SAC):
+        found = {"actor": agent.actor.optimizer, "critic": agent.critic.optimizer}
+        if agent.ent_coef_optimizer is not None:
+            found["ent_coef"] = agent.ent_coef_optimizer
+        return found
+    return {"policy": agent.policy.optimizer}
+
+
+def agent_state(agent: SAC | PPO) -> dict[str, Any]:
+    state: dict[str, Any] = {
+        "policy": agent.policy.state_dict(),
+        "optimizers": {k: opt.state_dict() for k, opt in _optimizers(agent).items()},
+        "num_timesteps": agent.num_timesteps, "n_updates": agent._n_updates,
+        "episode_num": agent._episode_num,
+        "ep_info": [{k: int(v) if k == "l" else float(v) for k, v in ep.items()}
+                    for ep in agent.ep_info_buffer or []],
+        "ep_success": [bool(s) for s in agent.ep_success_buffer or []],
+    }
+    if isinstance(agent, SAC) and agent.log_ent_coef is not None:
+        state["log_ent_coef"] = agent.log_ent_coef.detach().clone()
+    return state
+
+
+def restore_agent(agent: SAC | PPO, state: dict[str, Any]) -> None:
+    agent.policy.load_state_dict(state["policy"])
+    for name, opt in _optimizers(agent).items():
+        opt.load_state_dict(state["optimizers"][name])
+    if "log_ent_coef" in state and isinstance(agent, SAC) and agent.log_ent_coef is not None:
+        with torch.no_grad():
+            agent.log_ent_coef.copy_(state["log_ent_coef"])
+    agent.num_timesteps, agent._n_updates = state["num_timesteps"], state["n_updates"]
+    agent._episode_num = state["episode_num"]
+    window = agent._stats_window_size
+    agent.ep_info_buffer = deque(state["ep_info"], maxlen=window)
+    agent.ep_success_buffer = deque(state["ep_success"], maxlen=window)
+
+
+def replay_arrays(buffer: ReplayBuffer) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The filled rows of the replay buffer, and where it stands."""
+    upper = buffer.buffer_size if buffer.full else buffer.pos
+    arrays = {f"replay/{k}": getattr(buffer, k)[:upper] for k in REPLAY_ARRAYS}
+    return arrays, {"pos": buffer.pos, "full": buffer.full}
+
+
+def restore_replay(buffer: ReplayBuffer, arrays: dict[str, np.ndarray], where: dict[str, Any]) -> None:
+    for k in REPLAY_ARRAYS:
+        rows = arrays[f"replay/{k}"]
+        getattr(buffer, k)[: len(rows)] = rows
+    buffer.pos, buffer.full = where["pos"], where["full"]
