@@ -102,3 +102,45 @@ def test_killed_run_resumes_to_its_budget_without_duplicate_rows(backend: str, t
     again = subprocess.run(difo("train", "--resume", str(run_path)), cwd=ROOT, capture_output=True,
                            text=True)
     assert again.returncode == 2 and "has finished" in again.stderr
+
+
+def test_sweep_killed_midway_finishes_when_run_again(tmp_path: Path) -> None:
+    """A 2 × 2 sweep (grid value × seeds) on two workers; the whole process group is killed
+    once resume points exist; running the sweep again resumes or skips every point."""
+    runs = tmp_path / "runs"
+    spec = tmp_path / "sweep.yaml"
+    spec.write_text(f"""format_version: 1
+name: tiny
+recipes: [{SMOKE / 'sine-difo.yaml'}]
+grid:
+  method.bce_weight: [0.1, 1.0]
+  budget.env_steps: [3072]
+  checkpoint.every: [1024]
+seeds: [0, 1]
+""")
+    cmd = difo("sweep", str(spec), "--jobs", "2", "--runs", str(runs))
+    first = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                             start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(runs.glob("*/*/checkpoints/resume/state.json"))) < 2:
+        time.sleep(0.1)
+    os.killpg(first.pid, signal.SIGKILL)  # the machine goes down: launcher and workers at once
+    first.wait()
+    stopped = {r.path for r in RunDir.find(runs) if r.status() == "stopped"}
+    assert stopped  # (under a loaded CPU one run may have finished before the kill)
+
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600,
+                           env={**os.environ, "COLUMNS": "250"})
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert f"({len(stopped)} resumed)" in again.stdout
+    names = {"smoke-sine-difo-bce_weight0.1-env_steps3072-every1024",
+             "smoke-sine-difo-bce_weight1.0-env_steps3072-every1024"}
+    assert {p.name for p in runs.iterdir()} == names
+    for run in RunDir.find(runs):
+        assert run.status() == "finished" and run.recipe().budget.env_steps == 3072
+        steps = [r["env_steps"] for r in run.metrics()]
+        assert steps == sorted(set(steps)) and steps[-1] == 3072
+    assert len(RunDir.find(runs)) == 4 and stopped <= {r.path for r in RunDir.find(runs)}  # in place
+    third = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120,
+                           env={**os.environ, "COLUMNS": "250"})
+    assert third.returncode == 0 and "4 runs: 0 to run (0 resumed), 4 finished already" in third.stdout

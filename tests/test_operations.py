@@ -87,10 +87,10 @@ def test_plot_draws_one_panel_per_task_and_a_table(tmp_path: Path) -> None:
     assert mpimg.imread(out.with_suffix(".png")).ndim == 3
     assert out.with_suffix(".pdf").read_bytes().startswith(b"%PDF")
     rows = list(csv.DictReader(out.with_suffix(".csv").open()))
-    assert [(r["recipe"], r["seeds"], r["metric"]) for r in rows] == [
+    assert [(r["curve"], r["seeds"], r["metric"]) for r in rows] == [
         ("smoke-sine-difo", "2", "return"), ("smoke-sine-gaifo", "2", "return")]
     for r in rows:  # final = mean over seeds of each run's last eval.csv row
-        recipe_runs = [RunDir(p.parent) for p in runs.glob(f"{r['recipe']}/*/recipe.yaml")]
+        recipe_runs = [RunDir(p.parent) for p in runs.glob(f"{r['curve']}/*/recipe.yaml")]
         finals = [run.evals()[-1]["return_mean"] for run in recipe_runs]
         assert float(r["final_mean"]) == pytest.approx(sum(finals) / 2)
     assert "| sine | smoke-sine-difo | 2 | return |" in out.with_suffix(".md").read_text()

@@ -24,6 +24,7 @@ from difo_cli.errors import DifoError
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 if TYPE_CHECKING:
+    from difo_cli import launch
     from difo_cli.envs.experts.trained import TrainingProgress
     from difo_cli.launch import SeedOutcome
     from difo_cli.methods.recording import Progress
@@ -219,19 +220,7 @@ def train(
         seed_jobs = [launch.SeedJob(recipe, s, runs, datasets, _command(ctx), threads) for s in seed_list]
         console.print(f"{len(seed_list)} seeds, {workers} at a time, {threads} torch thread(s) each; "
                       f"logs in {runs / recipe.name / 'logs'}")
-        board = _SeedBoard(seed_list, recipe.budget.total)
-        with Live(board.table(), console=console, auto_refresh=False,
-                  redirect_stdout=False) if console.is_terminal else nullcontext() as live:
-
-            def on_report(s: int, report: object) -> None:
-                line = board.update(s, report)
-                if live is not None:
-                    live.update(board.table(), refresh=True)
-                elif line:
-                    console.print(line, highlight=False)
-
-            outcomes = launch.run_local(seed_jobs, workers, on_report)
-        _print_outcomes(outcomes)
+        _print_outcomes(_run_jobs(seed_jobs, [f"seed {s}" for s in seed_list], workers))
 
 
 def _resume(run_dir: Path, datasets: Path, command: str) -> None:
@@ -266,19 +255,18 @@ def _train_in_process(recipe: Recipe, seed_list: list[int], runs: Path, datasets
 
 
 class _SeedBoard:
-    """The live table of parallel seeds: state, progress, speed, last evaluation, run dir."""
+    """The live table of parallel jobs: state, progress, speed, last evaluation, run dir."""
 
-    def __init__(self, seed_list: list[int], total: int) -> None:
-        self.total = total
-        self.rows: dict[int, dict[str, str]] = {
-            s: {"state": "queued", "steps": "", "speed": "", "eval": "", "run": ""} for s in seed_list}
+    def __init__(self, labels: list[str]) -> None:
+        self.labels = labels
+        self.rows = [{"state": "queued", "steps": "", "speed": "", "eval": "", "run": ""} for _ in labels]
         self.last_eval: dict[int, object] = {}
 
-    def update(self, seed: int, report: object) -> str | None:
+    def update(self, index: int, report: object) -> str | None:
         """Record a report; returns a log line when an evaluation is new (for non-terminals)."""
         from difo_cli.methods.recording import Progress
 
-        row = self.rows[seed]
+        row = self.rows[index]
         if isinstance(report, Path):
             row.update(state="running", run=str(report))
             return None
@@ -291,31 +279,93 @@ class _SeedBoard:
             return None
         row["eval"] = (f"success {e.success_rate:.1%}" if not math.isnan(e.success_rate)
                        else f"return {e.return_mean:.3f}")
-        if self.last_eval.get(seed) is e or self.last_eval.get(seed) == e:
+        if self.last_eval.get(index) == e:
             return None
-        self.last_eval[seed] = e
-        return f"seed {seed} {report.steps:>10,} {report.unit}  eval {row['eval']}"
+        self.last_eval[index] = e
+        return f"{self.labels[index]} {report.steps:>10,} {report.unit}  eval {row['eval']}"
 
     def table(self) -> Table:
-        table = Table("seed", "state", "progress", "speed", "last eval", "run")
-        for s, row in self.rows.items():
-            table.add_row(str(s), row["state"], row["steps"], row["speed"], row["eval"], row["run"])
+        table = Table("job", "state", "progress", "speed", "last eval", "run")
+        for label, row in zip(self.labels, self.rows, strict=True):
+            table.add_row(label, row["state"], row["steps"], row["speed"], row["eval"], row["run"])
         return table
 
 
-def _print_outcomes(outcomes: Sequence[SeedOutcome]) -> None:
+def _run_jobs(jobs: list[launch.SeedJob], labels: list[str], workers: int) -> list[SeedOutcome]:
+    """Run jobs on the local process pool behind one live table (a line per evaluation when the
+    output is not a terminal)."""
+    from difo_cli import launch
+
+    board = _SeedBoard(labels)
+    with Live(board.table(), console=console, auto_refresh=False,
+              redirect_stdout=False) if console.is_terminal else nullcontext() as live:
+
+        def on_report(index: int, report: object) -> None:
+            line = board.update(index, report)
+            if live is not None:
+                live.update(board.table(), refresh=True)
+            elif line:
+                console.print(line, highlight=False)
+
+        return launch.run_local(jobs, workers, on_report)
+
+
+def _print_outcomes(outcomes: Sequence[SeedOutcome], labels: Sequence[str] | None = None) -> None:
+    """The final-evaluation table, then one line per failed job with its log; exit 1 if any failed."""
     from difo_cli.runs import RunDir
 
-    done = [(o.seed, RunDir(o.run_path), o.result) for o in outcomes
+    names = list(labels) if labels is not None else [str(o.seed) for o in outcomes]
+    done = [(name, RunDir(o.run_path), o.result) for name, o in zip(names, outcomes, strict=True)
             if o.error is None and o.run_path is not None and o.result is not None]
     if done:
         _print_results(done, "final evaluation")
-    failed = [o for o in outcomes if o.error is not None]
-    for o in failed:
-        err_console.print(f"[bold red]seed {o.seed} failed:[/] {o.error} (log: {o.log_path})",
+    failed = [(name, o) for name, o in zip(names, outcomes, strict=True) if o.error is not None]
+    for name, o in failed:
+        what = f"seed {name}" if labels is None else name
+        err_console.print(f"[bold red]{what} failed:[/] {o.error} (log: {o.log_path})",
                           soft_wrap=True, highlight=False)
     if failed:
         raise typer.Exit(1)
+
+
+@app.command()
+def sweep(
+    ctx: typer.Context,
+    spec_path: Annotated[Path, typer.Argument(metavar="SPEC", help="Sweep spec YAML (recipes/sweeps/).")],
+    jobs: Annotated[int | None, typer.Option(help="Runs at once (default: one per CPU core).")] = None,
+    dry_run: Annotated[bool, typer.Option(help="Print the plan and stop.")] = False,
+    runs: RunsOpt = Path("runs"),
+    datasets: DatasetsOpt = Path("datasets"),
+) -> None:
+    """Run a grid of recipes × overrides × seeds; finished runs are skipped and stopped ones
+    resume, so running it again after a crash finishes the sweep."""
+    with _user_errors():
+        from difo_cli import launch
+        from difo_cli.sweeps import load_spec, plan
+
+        spec = load_spec(spec_path)
+        points = plan(spec, spec_path, runs)
+        table = Table("run", "seed", "overrides", "action", title=f"sweep {spec.name}")
+        for pt in points:
+            table.add_row(pt.recipe.name, str(pt.seed), " ".join(pt.overrides) or "–",
+                          pt.action + (f" ({pt.run})" if pt.run else ""))
+        console.print(table)
+        todo = [pt for pt in points if pt.action != "skip"]
+        console.print(f"{len(points)} runs: {len(todo)} to run "
+                      f"({sum(pt.action == 'resume' for pt in todo)} resumed), "
+                      f"{len(points) - len(todo)} finished already")
+        if dry_run or not todo:
+            return
+        if jobs is not None and jobs < 1:
+            raise DifoError(f"--jobs {jobs}: give at least 1")
+        workers = min(jobs or launch.default_jobs(len(todo)), len(todo))
+        threads = launch.threads_per_job(workers)
+        seed_jobs = [launch.SeedJob(pt.recipe, pt.seed, runs, datasets, _command(ctx), threads, pt.run)
+                     for pt in todo]
+        labels = [f"{pt.recipe.name} s{pt.seed}" for pt in todo]
+        _print_outcomes(_run_jobs(seed_jobs, labels, workers), labels)
+        names = sorted({pt.recipe.name for pt in points})
+        console.print("plot it: difo plot " + " ".join(str(runs / n) for n in names))
 
 
 def _fmt(values: list[float], percent: bool = False) -> str:
@@ -425,6 +475,10 @@ def plot(
     metric: Annotated[str, typer.Option(help="success, return, or auto (success where recorded).")] = "auto",
     out: Annotated[Path, typer.Option(help="Output stem: writes .png, .pdf, .md and .csv.")] = Path(
         "plots/curves"),
+    panels: Annotated[str, typer.Option(
+        help="Recipe key with one panel per value, e.g. demos.n_trajectories (Fig. 4).")] = "task",
+    label: Annotated[str | None, typer.Option(
+        help="Recipe key naming the curves, e.g. method.name (default: the recipe name).")] = None,
 ) -> None:
     """Learning curves (Fig. 3/4 layout): one panel per task, mean ± std over seeds per recipe,
     the expert dashed; plus a table of final and best evaluations."""
@@ -440,13 +494,13 @@ def plot(
             raise DifoError(f"--metric {metric!r}: choose success, return or auto")
         paths = [Path(p) for pattern in runs_or_globs for p in (sorted(glob.glob(pattern)) or [pattern])]
         runs = {run.path.resolve(): run for p in paths for run in RunDir.find(p)}
-        curves = collect_curves(list(runs.values()), cast("Metric", metric))
-        panels = plot_learning_curves(curves, out)
+        curves = collect_curves(list(runs.values()), cast("Metric", metric), panels, label)
+        titles = plot_learning_curves(curves, out, "" if panels == "task" else f"{panels} = ")
         markdown, table_csv = summary_table(curves)
         atomic_write_bytes(out.with_suffix(".md"), markdown.encode())
         atomic_write_bytes(out.with_suffix(".csv"), table_csv.encode())
         console.print(markdown, highlight=False, markup=False, soft_wrap=True)
-        console.print(f"{len(runs)} runs, panels: {', '.join(panels)} → {out}.png, .pdf, .md, .csv")
+        console.print(f"{len(runs)} runs, panels: {', '.join(titles)} → {out}.png, .pdf, .md, .csv")
 
 
 @app.command(name="plot-reward")

@@ -31,6 +31,7 @@ class SeedJob:
     datasets_root: Path
     command: str
     torch_threads: int
+    resume: Path | None = None  # continue this stopped run instead of starting a new one
 
     def new_log_path(self) -> Path:
         stamp = time.strftime("%Y%m%d-%H%M%S")
@@ -46,7 +47,7 @@ class SeedOutcome:
     error: str | None = None
 
 
-# What a worker reports about its seed: a Progress while training, its run directory once
+# What a worker reports about its job: a Progress while training, its run directory once
 # created, and its SeedOutcome at the end.
 Report = Progress | Path | SeedOutcome
 OnReport = Callable[[int, Progress | Path], None]
@@ -61,11 +62,12 @@ def threads_per_job(jobs: int) -> int:
     return max(1, (os.cpu_count() or 1) // jobs)
 
 
-def run_seed(job: SeedJob, log_path: Path, reports: Any) -> SeedOutcome:
-    """Train one seed (in a worker): all output to ``log_path``, progress to ``reports``."""
+def run_seed(index: int, job: SeedJob, log_path: Path, reports: Any) -> SeedOutcome:
+    """Train job ``index`` (in a worker): all output to ``log_path``, progress to ``reports``."""
     import torch
 
-    from difo_cli.experiment import train
+    from difo_cli.experiment import resume, train
+    from difo_cli.runs import RunDir
 
     log_path.parent.mkdir(parents=True, exist_ok=True)
     with open(log_path, "a", buffering=1) as log:
@@ -79,11 +81,16 @@ def run_seed(job: SeedJob, log_path: Path, reports: Any) -> SeedOutcome:
             now = time.monotonic()
             if now - last_put[0] >= 0.5 or p.steps >= p.total_steps or p.last_eval is not last_put[1]:
                 last_put[:] = [now, p.last_eval]
-                reports.put((job.seed, p))
+                reports.put((index, p))
 
         try:
-            run, result = train(job.recipe, job.seed, job.runs_root, job.datasets_root, job.command,
-                                report, on_run_created=lambda run: reports.put((job.seed, run.path)))
+            if job.resume is not None:
+                run = RunDir(job.resume)
+                reports.put((index, run.path))
+                result = resume(run, job.datasets_root, job.command, report)
+            else:
+                run, result = train(job.recipe, job.seed, job.runs_root, job.datasets_root, job.command,
+                                    report, on_run_created=lambda run: reports.put((index, run.path)))
         except Exception as err:
             traceback.print_exc(file=log)
             return SeedOutcome(job.seed, log_path, error=f"{type(err).__name__}: {err}")
@@ -91,44 +98,44 @@ def run_seed(job: SeedJob, log_path: Path, reports: Any) -> SeedOutcome:
         return SeedOutcome(job.seed, log_path, run.path, result)
 
 
-def _worker(job: SeedJob, log_path: Path, reports: Any) -> None:
-    reports.put((job.seed, run_seed(job, log_path, reports)))
+def _worker(index: int, job: SeedJob, log_path: Path, reports: Any) -> None:
+    reports.put((index, run_seed(index, job, log_path, reports)))
 
 
 def run_local(jobs: Sequence[SeedJob], workers: int, on_report: OnReport) -> list[SeedOutcome]:
     """Run ``jobs``, at most ``workers`` at a time, each in its own process; outcomes in the
-    order of ``jobs``. A process that dies without reporting (killed, out of memory) is a
-    failed seed, and the others carry on."""
+    order of ``jobs``, reports keyed by job index. A process that dies without reporting
+    (killed, out of memory) is a failed job, and the others carry on."""
     ctx = mp.get_context("spawn")
     reports = ctx.Queue()
-    pending = list(jobs)
+    pending = list(enumerate(jobs))
     running: dict[int, tuple[Any, Path]] = {}
     outcomes: dict[int, SeedOutcome] = {}
     found_dead: set[int] = set()  # dead at one check; failed if still unreported at the next
     while pending or running:
         while pending and len(running) < workers:
-            job = pending.pop(0)
+            index, job = pending.pop(0)
             log_path = job.new_log_path()
-            proc = ctx.Process(target=_worker, args=(job, log_path, reports), daemon=False)
+            proc = ctx.Process(target=_worker, args=(index, job, log_path, reports), daemon=False)
             proc.start()
-            running[job.seed] = (proc, log_path)
+            running[index] = (proc, log_path)
         try:
-            seed, report = reports.get(timeout=0.25)
+            index, report = reports.get(timeout=0.25)
         except queue.Empty:
-            for seed, (proc, log_path) in list(running.items()):
+            for index, (proc, log_path) in list(running.items()):
                 if proc.is_alive():
                     continue
-                if seed in found_dead:
+                if index in found_dead:
                     proc.join()
-                    outcomes[seed] = SeedOutcome(seed, log_path,
-                                                 error=f"worker died (exit code {proc.exitcode})")
-                    del running[seed]
-                found_dead.add(seed)
+                    outcomes[index] = SeedOutcome(jobs[index].seed, log_path,
+                                                  error=f"worker died (exit code {proc.exitcode})")
+                    del running[index]
+                found_dead.add(index)
             continue
         if isinstance(report, SeedOutcome):
-            outcomes[seed] = report
-            proc, _ = running.pop(seed)
+            outcomes[index] = report
+            proc, _ = running.pop(index)
             proc.join()
         else:
-            on_report(seed, report)
-    return [outcomes[job.seed] for job in jobs]
+            on_report(index, report)
+    return [outcomes[i] for i in range(len(jobs))]

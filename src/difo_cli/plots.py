@@ -88,13 +88,14 @@ def plot_reward(npzs: list[Path], out: Path) -> list[str]:
     return [t for t, _ in panels]
 
 
-def plot_learning_curves(curves: list[Curve], out_stem: Path) -> list[str]:
-    """Fig. 3/4 layout: one panel per task, mean ± 1 std over seeds per recipe, the expert's level
-    dashed; writes ``<out_stem>.png`` and ``.pdf`` and returns the panel titles."""
-    tasks = sorted({c.task for c in curves})
-    fig, axes = plt.subplots(1, len(tasks), figsize=(4.2 * len(tasks), 3.4), squeeze=False)
-    for ax, task in zip(axes[0], tasks, strict=True):
-        mine = [c for c in curves if c.task == task]
+def plot_learning_curves(curves: list[Curve], out_stem: Path, title_prefix: str = "") -> list[str]:
+    """Fig. 3/4 layout: one panel per task (or other key), mean ± 1 std over seeds per curve, the
+    expert's level dashed; writes ``<out_stem>.png`` and ``.pdf`` and returns the panel titles
+    (in the curves' order)."""
+    panels = list(dict.fromkeys(c.panel for c in curves))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False)
+    for ax, panel in zip(axes[0], panels, strict=True):
+        mine = [c for c in curves if c.panel == panel]
         for c in mine:
             mean, std = c.values.mean(axis=0), c.values.std(axis=0)
             (line,) = ax.plot(c.steps, mean, label=f"{c.label} (n={c.n_seeds})")
@@ -103,7 +104,7 @@ def plot_learning_curves(curves: list[Curve], out_stem: Path) -> list[str]:
         for level in experts:
             ax.axhline(level, color="k", ls="--", lw=1, label="expert")
         metric = mine[0].metric
-        ax.set(title=task, xlabel=mine[0].unit.replace("_", " "),
+        ax.set(title=f"{title_prefix}{panel}", xlabel=mine[0].unit.replace("_", " "),
                ylabel="success rate" if metric == "success" else "return")
         ax.legend(fontsize=7)
     fig.suptitle("mean ± 1 std over seeds", fontsize=9)
@@ -113,4 +114,4 @@ def plot_learning_curves(curves: list[Curve], out_stem: Path) -> list[str]:
         fig.savefig(buf, format=fmt, dpi=120)
         atomic_write_bytes(out_stem.with_suffix(f".{fmt}"), buf.getvalue())
     plt.close(fig)
-    return tasks
+    return panels

@@ -1,0 +1,123 @@
+"""Sweeps: a grid of recipes × ``--set`` overrides × seeds, each point one run.
+
+A spec (``format_version: 1``) names its recipes (paths relative to the spec file), a ``grid``
+of override keys to value lists (their Cartesian product), ``variants`` (override sets taken
+together, for values that only make sense as a pair, like a loss ratio) and the seeds. Each grid point gets
+its own recipe name, ``<recipe name>-<key><value>…``, so its runs land in their own folder and
+plot as their own curve. Planning against the runs root makes a sweep resumable: a point whose
+run finished is skipped, one that was stopped continues from its resume point.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from difo_cli import recipes
+from difo_cli.errors import RecipeError, RunError
+from difo_cli.recipes import Recipe
+from difo_cli.runs import RunDir
+
+
+class SweepSpec(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    format_version: Literal[1] = 1
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+    recipes: Annotated[list[str], Field(min_length=1)]
+    grid: dict[str, Annotated[list[Any], Field(min_length=1)]] = {}
+    variants: Annotated[list[dict[str, Any]], Field(min_length=1)] = [{}]
+    seeds: Annotated[list[int], Field(min_length=1)] = [0]
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    recipe: Recipe
+    seed: int
+    overrides: tuple[str, ...]
+    action: Literal["train", "resume", "skip"]
+    run: Path | None = None
+
+
+def load_spec(path: Path) -> SweepSpec:
+    if not path.is_file():
+        raise RecipeError(f"{path}: sweep spec not found; the shipped ones are in recipes/sweeps/")
+    try:
+        raw = yaml.safe_load(path.read_text())
+        return SweepSpec.model_validate(raw)
+    except yaml.YAMLError as err:
+        raise RecipeError(f"{path}: not valid YAML ({getattr(err, 'problem', err)})") from None
+    except ValidationError as err:
+        e = err.errors()[0]
+        key = ".".join(str(p) for p in e["loc"])
+        raise RecipeError(f"{path}: key '{key}': {e['msg']}; keys are format_version, name, "
+                          "recipes, grid, seeds") from None
+
+
+def _override(key: str, value: Any) -> str:
+    return f"{key}={yaml.safe_dump(value, default_flow_style=True).strip().removesuffix('...').strip()}"
+
+
+def _tag(overrides: tuple[str, ...]) -> str:
+    """``("demos.n_trajectories=25",)`` → ``n_trajectories25``."""
+    parts = []
+    for text in overrides:
+        key, value = text.split("=", 1)
+        parts.append(re.sub(r"[^A-Za-z0-9_.]+", "", f"{key.rsplit('.', 1)[-1]}{value}"))
+    return "-".join(parts)
+
+
+def grid_points(spec: SweepSpec, spec_path: Path) -> list[tuple[Recipe, tuple[str, ...]]]:
+    """Every (recipe, overrides) of the sweep, validated before anything runs."""
+    keys = list(spec.grid)
+    combos = [tuple(_override(k, v) for k, v in variant.items())
+              + tuple(_override(k, v) for k, v in zip(keys, values, strict=True))
+              for variant in spec.variants
+              for values in itertools.product(*(spec.grid[k] for k in keys))]
+    points = []
+    for ref in spec.recipes:
+        path = (spec_path.parent / ref).resolve()
+        base = recipes.load(path)
+        for overrides in combos:
+            name = f"{base.name}-{_tag(overrides)}" if overrides else base.name
+            points.append((recipes.load(path, [*overrides, f"name={name}"]), overrides))
+    names = [r.name for r, _ in points]
+    if len(set(names)) != len(names):
+        raise RecipeError(f"{spec_path}: two grid points share a recipe name; give the recipes "
+                          "different names")
+    return points
+
+
+def plan(spec: SweepSpec, spec_path: Path, runs_root: Path) -> list[SweepPoint]:
+    out = []
+    for recipe, overrides in grid_points(spec, spec_path):
+        existing = _runs_by_seed(runs_root / recipe.name)
+        for seed in spec.seeds:
+            runs = existing.get(seed, [])
+            finished = [r for r in runs if r.status() == "finished"]
+            resumable = [r for r in runs if r.status() in ("stopped", "failed")
+                         and (r.checkpoint_dir(RunDir.RESUME) / "state.json").is_file()]
+            if finished:
+                out.append(SweepPoint(recipe, seed, overrides, "skip", finished[-1].path))
+            elif any(r.status() == "running" for r in runs):
+                raise RunError(f"{recipe.name} seed {seed} is running already; wait for it or stop it")
+            elif resumable:
+                out.append(SweepPoint(recipe, seed, overrides, "resume", resumable[-1].path))
+            else:
+                out.append(SweepPoint(recipe, seed, overrides, "train"))
+    return out
+
+
+def _runs_by_seed(folder: Path) -> dict[int, list[RunDir]]:
+    found: dict[int, list[RunDir]] = {}
+    if folder.is_dir():
+        for path in sorted(p.parent for p in folder.glob("*/meta.json")):
+            run = RunDir(path)
+            found.setdefault(int(run.meta()["seed"]), []).append(run)
+    return found
