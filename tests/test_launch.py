@@ -1,10 +1,15 @@
-"""Parallel seeds: real worker processes, one killed mid-run while the other finishes."""
+"""Launching runs with real processes: parallel seeds (one killed), kill and resume, sweeps,
+and a real local Ray cluster."""
 
 import os
+import secrets
+import shutil
 import signal
+import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -144,3 +149,47 @@ seeds: [0, 1]
     third = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120,
                            env={**os.environ, "COLUMNS": "250"})
     assert third.returncode == 0 and "4 runs: 0 to run (0 resumed), 4 finished already" in third.stdout
+
+
+@pytest.fixture
+def ray_cluster(tmp_path: Path) -> Iterator[tuple[str, dict[str, str]]]:
+    """A real single-node Ray cluster with token authentication, started and stopped here."""
+    ray_bin = shutil.which("ray", path=str(Path(sys.executable).parent)) or shutil.which("ray")
+    if ray_bin is None:
+        pytest.skip("the ray command is not installed (pip install ray)")
+    token = tmp_path / "ray-token"
+    token.write_text(secrets.token_hex(32))
+    env = {**os.environ, "RAY_AUTH_TOKEN_PATH": str(token), "RAY_USAGE_STATS_ENABLED": "0"}
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    started = subprocess.run([ray_bin, "start", "--head", "--num-cpus", "2", "--port", str(port),
+                              "--include-dashboard", "false", "--disable-usage-stats"],
+                             env=env, capture_output=True, text=True, timeout=120)
+    if started.returncode != 0:
+        pytest.skip(f"a local Ray instance could not start here: {started.stderr.strip()[-300:]}")
+    try:
+        yield f"127.0.0.1:{port}", env
+    finally:
+        subprocess.run([ray_bin, "stop", "--force"], env=env, capture_output=True, timeout=120)
+
+
+def test_ray_launcher_runs_seeds_as_ray_tasks(ray_cluster: tuple[str, dict[str, str]],
+                                              tmp_path: Path) -> None:
+    from difo_cli import recipes
+    from difo_cli.experiment import train
+
+    address, env = ray_cluster
+    runs = tmp_path / "runs"
+    done = subprocess.run(difo("train", str(SMOKE / "sine-difo.yaml"), "--seeds", "2", "--launcher", "ray",
+                               "--address", address, "--runs", str(runs)),
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    by_seed = {run.meta()["seed"]: run for run in RunDir.find(runs)}
+    assert set(by_seed) == {0, 1} and all(r.meta()["status"] == "finished" for r in by_seed.values())
+    assert all(r.meta()["pid"] != os.getpid() for r in by_seed.values())  # ran in Ray's workers
+    assert len(list((runs / "smoke-sine-difo" / "logs").iterdir())) == 2
+    local, _ = train(recipes.load(SMOKE / "sine-difo.yaml"), 0, tmp_path / "local", ROOT / "datasets",
+                     "pytest")
+    assert by_seed[0].evals() and [r["return_mean"] for r in by_seed[0].evals()] == pytest.approx(
+        [r["return_mean"] for r in local.evals()])  # same seed, same numbers, wherever it ran

@@ -40,6 +40,10 @@ err_console = Console(stderr=True)
 DatasetsOpt = Annotated[Path, typer.Option("--datasets", envvar="DIFO_DATASETS",
                                            help="Root of the demo datasets (Minari root).")]
 RunsOpt = Annotated[Path, typer.Option("--runs", envvar="DIFO_RUNS", help="Root of run directories.")]
+LauncherOpt = Annotated[str, typer.Option(
+    help="local (a process per run on this machine) or ray (Ray tasks on a cluster).")]
+AddressOpt = Annotated[str | None, typer.Option(
+    help="Ray cluster address for --launcher ray (default: RAY_ADDRESS or a local Ray).")]
 
 
 @contextmanager
@@ -184,6 +188,8 @@ def train(
     seed: Annotated[int | None, typer.Option(help="Run this one seed.")] = None,
     jobs: Annotated[int | None, typer.Option(
         help="Seeds trained at once, each in its own process (default: one per CPU core).")] = None,
+    launcher: LauncherOpt = "local",
+    address: AddressOpt = None,
     set_: Annotated[list[str] | None, typer.Option("--set", help="Override: key.path=value.")] = None,
     collect_missing: Annotated[bool, typer.Option(
         "--collect", help="Collect the task's demos first if they are missing.")] = False,
@@ -212,15 +218,18 @@ def train(
                      else [seed] if seed is not None else recipe.seeds)
         if collect_missing:
             ensure_demos(recipe, datasets, _command(ctx))
+        _check_launcher(launcher, address)
         workers = min(jobs or launch.default_jobs(len(seed_list)), len(seed_list))
-        if workers == 1:
+        if workers == 1 and launcher == "local":
             _train_in_process(recipe, seed_list, runs, datasets, _command(ctx))
             return
         threads = launch.threads_per_job(workers)
-        seed_jobs = [launch.SeedJob(recipe, s, runs, datasets, _command(ctx), threads) for s in seed_list]
-        console.print(f"{len(seed_list)} seeds, {workers} at a time, {threads} torch thread(s) each; "
-                      f"logs in {runs / recipe.name / 'logs'}")
-        _print_outcomes(_run_jobs(seed_jobs, [f"seed {s}" for s in seed_list], workers))
+        seed_jobs = [launch.SeedJob(recipe, s, runs.resolve(), datasets.resolve(), _command(ctx), threads)
+                     for s in seed_list]
+        console.print(f"{len(seed_list)} seeds on {launcher}" + (
+            f", {workers} at a time, {threads} torch thread(s) each" if launcher == "local" else "")
+            + f"; logs in {runs / recipe.name / 'logs'}")
+        _print_outcomes(_run_jobs(seed_jobs, [f"seed {s}" for s in seed_list], workers, launcher, address))
 
 
 def _resume(run_dir: Path, datasets: Path, command: str) -> None:
@@ -291,9 +300,17 @@ class _SeedBoard:
         return table
 
 
-def _run_jobs(jobs: list[launch.SeedJob], labels: list[str], workers: int) -> list[SeedOutcome]:
-    """Run jobs on the local process pool behind one live table (a line per evaluation when the
-    output is not a terminal)."""
+def _check_launcher(launcher: str, address: str | None) -> None:
+    if launcher not in ("local", "ray"):
+        raise DifoError(f"--launcher {launcher!r}: choose local or ray")
+    if address is not None and launcher != "ray":
+        raise DifoError("--address is the Ray cluster's; add --launcher ray")
+
+
+def _run_jobs(jobs: list[launch.SeedJob], labels: list[str], workers: int, launcher: str,
+              address: str | None) -> list[SeedOutcome]:
+    """Run jobs on the local process pool or Ray, behind one live table (a line per evaluation
+    when the output is not a terminal)."""
     from difo_cli import launch
 
     board = _SeedBoard(labels)
@@ -307,6 +324,8 @@ def _run_jobs(jobs: list[launch.SeedJob], labels: list[str], workers: int) -> li
             elif line:
                 console.print(line, highlight=False)
 
+        if launcher == "ray":
+            return launch.run_ray(jobs, address, on_report)
         return launch.run_local(jobs, workers, on_report)
 
 
@@ -333,6 +352,8 @@ def sweep(
     ctx: typer.Context,
     spec_path: Annotated[Path, typer.Argument(metavar="SPEC", help="Sweep spec YAML (recipes/sweeps/).")],
     jobs: Annotated[int | None, typer.Option(help="Runs at once (default: one per CPU core).")] = None,
+    launcher: LauncherOpt = "local",
+    address: AddressOpt = None,
     dry_run: Annotated[bool, typer.Option(help="Print the plan and stop.")] = False,
     runs: RunsOpt = Path("runs"),
     datasets: DatasetsOpt = Path("datasets"),
@@ -343,6 +364,7 @@ def sweep(
         from difo_cli import launch
         from difo_cli.sweeps import load_spec, plan
 
+        _check_launcher(launcher, address)
         spec = load_spec(spec_path)
         points = plan(spec, spec_path, runs)
         table = Table("run", "seed", "overrides", "action", title=f"sweep {spec.name}")
@@ -360,10 +382,10 @@ def sweep(
             raise DifoError(f"--jobs {jobs}: give at least 1")
         workers = min(jobs or launch.default_jobs(len(todo)), len(todo))
         threads = launch.threads_per_job(workers)
-        seed_jobs = [launch.SeedJob(pt.recipe, pt.seed, runs, datasets, _command(ctx), threads, pt.run)
-                     for pt in todo]
+        seed_jobs = [launch.SeedJob(pt.recipe, pt.seed, runs.resolve(), datasets.resolve(), _command(ctx),
+                                    threads, pt.run and pt.run.resolve()) for pt in todo]
         labels = [f"{pt.recipe.name} s{pt.seed}" for pt in todo]
-        _print_outcomes(_run_jobs(seed_jobs, labels, workers), labels)
+        _print_outcomes(_run_jobs(seed_jobs, labels, workers, launcher, address), labels)
         names = sorted({pt.recipe.name for pt in points})
         console.print("plot it: difo plot " + " ".join(str(runs / n) for n in names))
 

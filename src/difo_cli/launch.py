@@ -16,7 +16,7 @@ import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from difo_cli.methods.recording import Progress
 from difo_cli.recipes import Recipe
@@ -64,38 +64,49 @@ def threads_per_job(jobs: int) -> int:
 
 def run_seed(index: int, job: SeedJob, log_path: Path, reports: Any) -> SeedOutcome:
     """Train job ``index`` (in a worker): all output to ``log_path``, progress to ``reports``."""
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    saved_fds = os.dup(1), os.dup(2)  # a Ray worker goes on to other tasks after this one
+    with open(log_path, "a", buffering=1) as log:
+        os.dup2(log.fileno(), 1)
+        os.dup2(log.fileno(), 2)
+        try:
+            return _train_logged(index, job, log_path, reports, log)
+        finally:
+            os.dup2(saved_fds[0], 1)
+            os.dup2(saved_fds[1], 2)
+            os.close(saved_fds[0])
+            os.close(saved_fds[1])
+
+
+def _train_logged(index: int, job: SeedJob, log_path: Path, reports: Any, log: IO[str]) -> SeedOutcome:
     import torch
 
     from difo_cli.experiment import resume, train
     from difo_cli.runs import RunDir
 
-    log_path.parent.mkdir(parents=True, exist_ok=True)
-    with open(log_path, "a", buffering=1) as log:
-        os.dup2(log.fileno(), 1)
-        os.dup2(log.fileno(), 2)
-        torch.set_num_threads(job.recipe.torch_threads or job.torch_threads)
-        last_put: list[Any] = [0.0, None]  # when, and with which evaluation
+    torch.set_num_threads(job.recipe.torch_threads or job.torch_threads)
+    last_put: list[Any] = [0.0, None]  # when, and with which evaluation
 
-        def report(p: Progress) -> None:
-            """At most two reports a second, but every new evaluation and the last step."""
-            now = time.monotonic()
-            if now - last_put[0] >= 0.5 or p.steps >= p.total_steps or p.last_eval is not last_put[1]:
-                last_put[:] = [now, p.last_eval]
-                reports.put((index, p))
+    def report(p: Progress) -> None:
+        """At most two reports a second, but every new evaluation and the last step."""
+        now = time.monotonic()
+        if now - last_put[0] >= 0.5 or p.steps >= p.total_steps or p.last_eval is not last_put[1]:
+            last_put[:] = [now, p.last_eval]
+            reports.put((index, p))
 
-        try:
-            if job.resume is not None:
-                run = RunDir(job.resume)
-                reports.put((index, run.path))
-                result = resume(run, job.datasets_root, job.command, report)
-            else:
-                run, result = train(job.recipe, job.seed, job.runs_root, job.datasets_root, job.command,
-                                    report, on_run_created=lambda run: reports.put((index, run.path)))
-        except Exception as err:
-            traceback.print_exc(file=log)
-            return SeedOutcome(job.seed, log_path, error=f"{type(err).__name__}: {err}")
-        print(f"seed {job.seed}: {run.path}", file=log)
-        return SeedOutcome(job.seed, log_path, run.path, result)
+    try:
+        if job.resume is not None:
+            run = RunDir(job.resume)
+            reports.put((index, run.path))
+            result = resume(run, job.datasets_root, job.command, report)
+        else:
+            run, result = train(job.recipe, job.seed, job.runs_root, job.datasets_root, job.command,
+                                report, on_run_created=lambda run: reports.put((index, run.path)))
+    except Exception as err:
+        traceback.print_exc(file=log)
+        return SeedOutcome(job.seed, log_path, error=f"{type(err).__name__}: {err}")
+    print(f"seed {job.seed}: {run.path}", file=log)
+    return SeedOutcome(job.seed, log_path, run.path, result)
 
 
 def _worker(index: int, job: SeedJob, log_path: Path, reports: Any) -> None:
@@ -139,3 +150,40 @@ def run_local(jobs: Sequence[SeedJob], workers: int, on_report: OnReport) -> lis
         else:
             on_report(index, report)
     return [outcomes[i] for i in range(len(jobs))]
+
+
+def run_ray(jobs: Sequence[SeedJob], address: str | None, on_report: OnReport) -> list[SeedOutcome]:
+    """Submit ``jobs`` as Ray tasks to the cluster at ``address`` (``None``: Ray's own lookup,
+    ``RAY_ADDRESS`` or a local instance). Each task asks for the recipe's torch threads as CPUs
+    and a GPU when the recipe says ``device: cuda``; run directories and logs are written where
+    the paths point, so on several machines ``--runs`` and ``--datasets`` must be a shared
+    filesystem. Outcomes come back in the order of ``jobs``."""
+    import ray
+    from ray.util.queue import Empty, Queue
+
+    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    reports = Queue()
+    remote = ray.remote(run_seed)
+    refs, logs = [], []
+    for index, job in enumerate(jobs):
+        cpus = job.recipe.torch_threads or job.torch_threads
+        gpus = 1 if job.recipe.device == "cuda" else 0
+        logs.append(job.new_log_path())
+        refs.append(remote.options(num_cpus=cpus, num_gpus=gpus, max_retries=0).remote(
+            index, job, logs[-1], reports))
+    pending = list(refs)
+    while pending:
+        _, pending = ray.wait(pending, num_returns=len(pending), timeout=0.25)
+        try:
+            while True:
+                index, report = reports.get_nowait()
+                on_report(index, report)
+        except Empty:
+            pass
+    outcomes = []
+    for job, ref, log_path in zip(jobs, refs, logs, strict=True):
+        try:
+            outcomes.append(ray.get(ref))
+        except Exception as err:  # the task's worker died, or Ray lost it
+            outcomes.append(SeedOutcome(job.seed, log_path, error=f"Ray task failed: {type(err).__name__}"))
+    return outcomes
