@@ -94,3 +94,16 @@ def test_plot_draws_one_panel_per_task_and_a_table(tmp_path: Path) -> None:
         finals = [run.evals()[-1]["return_mean"] for run in recipe_runs]
         assert float(r["final_mean"]) == pytest.approx(sum(finals) / 2)
     assert "| sine | smoke-sine-difo | 2 | return |" in out.with_suffix(".md").read_text()
+
+
+def test_checkpoints_kept_at_fractions_of_the_budget(sine_run: RunDir) -> None:
+    """Budget 256, evaluations at 128 and 256: 20% and 40% come from the first, 60% and 80%
+    from the second, as the appendix's reward-stability rows need."""
+    import json
+
+    steps = {}
+    for pct in (20, 40, 60, 80):
+        state = json.loads(sine_run.checkpoint_file(f"at-{pct}pct", "trainer_state.json").read_text())
+        steps[pct] = state["env_steps"]
+        assert sine_run.checkpoint_file(f"at-{pct}pct", "discriminator.pt").is_file()
+    assert steps == {20: 128, 40: 128, 60: 256, 80: 256}

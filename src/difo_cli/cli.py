@@ -354,6 +354,8 @@ def sweep(
     jobs: Annotated[int | None, typer.Option(help="Runs at once (default: one per CPU core).")] = None,
     launcher: LauncherOpt = "local",
     address: AddressOpt = None,
+    set_: Annotated[list[str] | None, typer.Option(
+        "--set", help="Override for every run: key.path=value (e.g. a smaller budget).")] = None,
     dry_run: Annotated[bool, typer.Option(help="Print the plan and stop.")] = False,
     runs: RunsOpt = Path("runs"),
     datasets: DatasetsOpt = Path("datasets"),
@@ -366,7 +368,7 @@ def sweep(
 
         _check_launcher(launcher, address)
         spec = load_spec(spec_path)
-        points = plan(spec, spec_path, runs)
+        points = plan(spec, spec_path, runs, tuple(set_ or []))
         table = Table("run", "seed", "overrides", "action", title=f"sweep {spec.name}")
         for pt in points:
             table.add_row(pt.recipe.name, str(pt.seed), " ".join(pt.overrides) or "–",
@@ -556,7 +558,8 @@ def reward_stability(
         "--samples", help="Numbers of denoising samples n (repeat the option).")] = None,
     repeats: Annotated[int, typer.Option(help="Reward computations per transition.")] = 500,
     transitions: Annotated[int, typer.Option(help="Expert transitions averaged over.")] = 4096,
-    checkpoint: Annotated[str, typer.Option(help="best or last.")] = "best",
+    checkpoint: Annotated[str, typer.Option(
+        help="best, last, or at-20pct … at-80pct (checkpoint.at_fractions).")] = "best",
     seed: Annotated[int, typer.Option(help="Seed of the noise draws.")] = 0,
     datasets: DatasetsOpt = Path("datasets"),
 ) -> None:

@@ -64,6 +64,11 @@ class CheckpointConfig(_Frozen):
         default=100_000, description="Write a resume point (checkpoints/resume/) every this many "
         "env steps; `difo train --resume RUN` continues from the last one."
     )
+    at_fractions: list[Annotated[float, Field(gt=0, lt=1)]] = Field(
+        default=[0.2, 0.4, 0.6, 0.8], description="Also keep the checkpoint of the first "
+        "evaluation at or after these fractions of the budget, as checkpoints/at-<NN>pct (the "
+        "appendix's reward stability over training)."
+    )
 
 
 class Recipe(_Frozen):

@@ -162,11 +162,15 @@ class RunDir:
         atomic_write_text(where / "trainer_state.json", json.dumps(trainer_state, indent=2) + "\n")
 
     def checkpoint_file(self, name: str, filename: str) -> Path:
-        """An existing file of checkpoint ``name`` (best or last), or a RunError saying why not."""
+        """An existing file of checkpoint ``name`` (best, last, at-<NN>pct), or a RunError saying
+        why not and which there are."""
         path = self.checkpoint_dir(name) / filename
         if not path.is_file():
-            raise RunError(f"{self.path}: no checkpoint '{name}' ({path} missing); the run may "
-                           "have stopped before its first evaluation")
+            found = sorted(p.parent.name for p in (self.path / "checkpoints").glob(f"*/{filename}")
+                           if p.parent.name != self.RESUME)
+            have = (f"it has: {', '.join(found)}" if found
+                    else "the run may have stopped before its first evaluation")
+            raise RunError(f"{self.path}: no checkpoint '{name}' ({path} missing); {have}")
         return path
 
     def status(self) -> str:

@@ -73,8 +73,10 @@ def _tag(overrides: tuple[str, ...]) -> str:
     return "-".join(parts)
 
 
-def grid_points(spec: SweepSpec, spec_path: Path) -> list[tuple[Recipe, tuple[str, ...]]]:
-    """Every (recipe, overrides) of the sweep, validated before anything runs."""
+def grid_points(spec: SweepSpec, spec_path: Path, extra: tuple[str, ...] = ()
+                ) -> list[tuple[Recipe, tuple[str, ...]]]:
+    """Every (recipe, overrides) of the sweep, validated before anything runs; ``extra``
+    (``--set``) applies to every point, under the grid's own keys."""
     keys = list(spec.grid)
     combos = [tuple(_override(k, v) for k, v in variant.items())
               + tuple(_override(k, v) for k, v in zip(keys, values, strict=True))
@@ -86,7 +88,7 @@ def grid_points(spec: SweepSpec, spec_path: Path) -> list[tuple[Recipe, tuple[st
         base = recipes.load(path)
         for overrides in combos:
             name = f"{base.name}-{_tag(overrides)}" if overrides else base.name
-            points.append((recipes.load(path, [*overrides, f"name={name}"]), overrides))
+            points.append((recipes.load(path, [*extra, *overrides, f"name={name}"]), overrides))
     names = [r.name for r, _ in points]
     if len(set(names)) != len(names):
         raise RecipeError(f"{spec_path}: two grid points share a recipe name; give the recipes "
@@ -94,9 +96,9 @@ def grid_points(spec: SweepSpec, spec_path: Path) -> list[tuple[Recipe, tuple[st
     return points
 
 
-def plan(spec: SweepSpec, spec_path: Path, runs_root: Path) -> list[SweepPoint]:
+def plan(spec: SweepSpec, spec_path: Path, runs_root: Path, extra: tuple[str, ...] = ()) -> list[SweepPoint]:
     out = []
-    for recipe, overrides in grid_points(spec, spec_path):
+    for recipe, overrides in grid_points(spec, spec_path, extra):
         existing = _runs_by_seed(runs_root / recipe.name)
         for seed in spec.seeds:
             runs = existing.get(seed, [])

@@ -65,6 +65,7 @@ class Recorder:
         self.next_log = recipe.log_every
         self.next_eval = recipe.eval.every
         self.next_checkpoint = recipe.checkpoint.every
+        self.fractions_kept: list[float] = []
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.start
@@ -92,7 +93,7 @@ class Recorder:
                 "last_eval": None if self.last_eval is None else list(self.last_eval),
                 "last_eval_step": self.last_eval_step, "last_log_step": self.last_log_step,
                 "next_log": self.next_log, "next_eval": self.next_eval,
-                "next_checkpoint": self.next_checkpoint}
+                "next_checkpoint": self.next_checkpoint, "fractions_kept": self.fractions_kept}
 
     def restore(self, state: dict[str, Any]) -> None:
         self.start = time.perf_counter() - state["elapsed"]
@@ -101,6 +102,7 @@ class Recorder:
         self.last_eval_step, self.last_log_step = state["last_eval_step"], state["last_log_step"]
         self.next_log, self.next_eval = state["next_log"], state["next_eval"]
         self.next_checkpoint = state["next_checkpoint"]
+        self.fractions_kept = list(state["fractions_kept"])
 
     def write_metrics(self, steps: int, row: dict[str, Any]) -> None:
         """Append ``row`` under ``steps`` (with wall time) and schedule the next log."""
@@ -128,6 +130,10 @@ class Recorder:
         if metric > self.best_metric:
             self.best_metric = metric
             self.run.save_checkpoint("best", state_dicts, trainer_state)
+        for fraction in self.recipe.checkpoint.at_fractions:
+            if steps >= fraction * self.total_steps and fraction not in self.fractions_kept:
+                self.fractions_kept.append(fraction)
+                self.run.save_checkpoint(f"at-{round(fraction * 100)}pct", state_dicts, trainer_state)
         self.run.log(f"eval at {steps} {self.unit}: return {result.return_mean:.3f} "
                      f"success {result.success_rate:.3f}")
         return result
