@@ -52,7 +52,7 @@ def test_collect_train_eval_end_to_end(tmp_path: Path) -> None:
 
 
 def test_seeds_run_one_after_another_with_summary(datasets_root: Path, tmp_path: Path) -> None:
-    code, out = invoke("train", str(SMOKE / "sine-difo.yaml"), "--seeds", "2",
+    code, out = invoke("train", str(SMOKE / "sine-difo.yaml"), "--seeds", "2", "--jobs", "1",
                        "--datasets", str(datasets_root), "--runs", str(tmp_path))
     assert code == 0, out
     assert "mean ± std" in out

@@ -131,6 +131,8 @@ seeds: [0, 1]
         time.sleep(0.1)
     os.killpg(first.pid, signal.SIGKILL)  # the machine goes down: launcher and workers at once
     first.wait()
+    while time.monotonic() < deadline and any(r.status() == "running" for r in RunDir.find(runs)):
+        time.sleep(0.1)  # the orphaned workers take a moment to die
     stopped = {r.path for r in RunDir.find(runs) if r.status() == "stopped"}
     assert stopped  # (under a loaded CPU one run may have finished before the kill)
 

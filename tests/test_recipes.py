@@ -1,3 +1,4 @@
+import math
 from pathlib import Path
 
 import pytest
@@ -6,7 +7,8 @@ from difo_cli import recipes
 from difo_cli.errors import RecipeError
 
 ROOT = Path(__file__).resolve().parents[1]
-SHIPPED = sorted((ROOT / "recipes").glob("**/*.yaml"))
+SHIPPED = sorted(p for p in (ROOT / "recipes").glob("**/*.yaml") if p.parent.name != "sweeps")
+SWEEPS = sorted((ROOT / "recipes" / "sweeps").glob("*.yaml"))
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: str(p.relative_to(ROOT)))
@@ -15,6 +17,24 @@ def test_shipped_recipes_validate_and_round_trip(path: Path, tmp_path: Path) -> 
     out = tmp_path / "r.yaml"
     out.write_text(recipes.dump(recipe))
     assert recipes.load(out) == recipe
+
+
+@pytest.mark.parametrize("path", SWEEPS, ids=lambda p: p.name)
+def test_shipped_sweeps_expand_to_valid_recipes(path: Path) -> None:
+    from difo_cli.sweeps import grid_points, load_spec
+
+    spec = load_spec(path)
+    points = grid_points(spec, path)
+    n_combos = len(spec.variants) * math.prod(len(v) for v in spec.grid.values())
+    assert len(points) == len(spec.recipes) * n_combos
+    for recipe, overrides in points:  # every point is its own recipe, with the overrides applied
+        assert recipe.name.startswith(recipe.task) and overrides
+        for text in overrides:
+            key, value = text.split("=", 1)
+            node = recipe.model_dump(mode="json")
+            for part in key.split("."):
+                node = node[part]
+            assert str(node) == value
 
 
 def test_paper_settings_in_pointmaze_recipe() -> None:

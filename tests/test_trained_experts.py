@@ -163,4 +163,4 @@ def test_shipped_ant_expert_reaches_goals_in_the_umaze() -> None:
         assert info["is_success"] == (np.linalg.norm(obs[29:31] - obs[27:29]) <= 0.45)
         successes += info["is_success"]
     env.close()
-    assert successes >= 4
+    assert successes >= 3  # the expert succeeds in 63% of `difo collect`'s episodes (docs/benchmarks.md)

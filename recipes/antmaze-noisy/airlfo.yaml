@@ -4,7 +4,7 @@
 format_version: 1
 name: antmaze-noisy-airlfo
 task: antmaze-noisy
-demos: {dataset: difo/antmaze/expert-v0, n_trajectories: 100}
+demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 100}
 method:
   name: airlfo
   hidden: [128, 128, 128, 128, 128]

@@ -4,7 +4,7 @@
 format_version: 1
 name: antmaze-noisy-bc
 task: antmaze-noisy
-demos: {dataset: difo/antmaze/expert-v0, n_trajectories: 100}
+demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 100}
 method:
   name: bc
   lr: 3.0e-4

@@ -5,7 +5,7 @@
 format_version: 1
 name: antmaze-noisy-difo-na
 task: antmaze-noisy
-demos: {dataset: difo/antmaze/expert-v0, n_trajectories: 100}
+demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 100}
 method:
   name: difo-na
   pretrain_steps: 100000

@@ -4,7 +4,7 @@
 format_version: 1
 name: antmaze-noisy-difo-uncond
 task: antmaze-noisy
-demos: {dataset: difo/antmaze/expert-v0, n_trajectories: 100}
+demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 100}
 method:
   name: difo-uncond
   bce_weight: 1.0

@@ -5,7 +5,7 @@
 format_version: 1
 name: antmaze-difo-100
 task: antmaze
-demos: {dataset: difo/antmaze/expert-v0, n_trajectories: 100}
+demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 100}
 method:
   name: difo
   bce_weight: 0.01

@@ -5,7 +5,7 @@
 format_version: 1
 name: antmaze-difo-200
 task: antmaze
-demos: {dataset: difo/antmaze/expert-v0, n_trajectories: 200}
+demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 200}
 method:
   name: difo
   bce_weight: 0.01

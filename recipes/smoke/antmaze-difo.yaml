@@ -3,7 +3,7 @@
 format_version: 1
 name: smoke-antmaze-difo
 task: antmaze
-demos: {dataset: difo/antmaze/expert-v0, n_trajectories: 4}
+demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 4}
 method: {name: difo, emb_dim: 16, units: [32, 32], batch_size: 32, n_disc_updates_per_round: 2}
 rl: {algo: sac, batch_size: 64, net_arch: [32, 32], n_envs: 2, train_freq: 8, gradient_steps: 2,
      learning_starts: 32, buffer_size: 10000}

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
+import torch
 
 from difo_cli.data import DemoSet, Trajectory
 from difo_cli.envs import sine
@@ -60,7 +61,13 @@ def collect(
     """
     if spec.expert == "sine":
         return _collect_sine(spec, n_episodes, seed, command)
-    return _collect_rollouts(spec, n_episodes, seed, command, datasets_root, on_expert_progress)
+    # One observation at a time: extra torch threads only contend for the cores.
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        return _collect_rollouts(spec, n_episodes, seed, command, datasets_root, on_expert_progress)
+    finally:
+        torch.set_num_threads(threads)
 
 
 def ensure_expert_policy(spec: TaskSpec, datasets_root: Path,

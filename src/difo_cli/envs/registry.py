@@ -47,6 +47,7 @@ class TaskSpec:
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     action_noise: float = 0.0
     demos_of: str | None = None
+    demo_format: Literal["minari", "npz"] = "minari"
 
     @property
     def demos_task(self) -> str:
@@ -57,7 +58,8 @@ class TaskSpec:
     @property
     def dataset_id(self) -> str:
         """Where ``difo collect`` writes this task's demos, relative to the datasets root."""
-        return f"difo/{self.demos_task}/expert-v0" if self.expert != "sine" else "difo/sine/expert.npz"
+        return (f"difo/{self.demos_task}/expert-v0" if self.demo_format == "minari"
+                else f"difo/{self.demos_task}/expert.npz")
 
     def flatten(self, obs: Any) -> np.ndarray:
         """Turn a raw (possibly dict, possibly batched) observation into the flat state."""
@@ -76,8 +78,9 @@ TASKS: dict[str, TaskSpec] = {
     t.name: t
     for t in [
         TaskSpec(
+            # .npz: Minari's arrow writer needs ~20 s per 1,000 episodes, and these are 25,000.
             name="sine", env_id="difo/Sine-v0", horizon=1, obs_dim=1, metric="return",
-            expert="sine", n_demos=25_000,
+            expert="sine", n_demos=25_000, demo_format="npz",
             description="1-D toy (appendix): reach s' = f(s) in one step; return = −|s' − f(s)|",
         ),
         TaskSpec(
@@ -130,9 +133,10 @@ TASKS: dict[str, TaskSpec] = {
             # Official notes §4.1: stock AntMaze_UMazeDense-v4 (v5 adds contact forces, 105-d);
             # goal and start cells are drawn at reset. 200 demos are collected so the
             # data-efficiency recipes can take 200/100/50/25; the main recipe uses the paper's 100.
+            # .npz: 140,000 transitions are 23 MB in Minari's uncompressed arrow, 19.6 MB here.
             name="antmaze", env_id="AntMaze_UMazeDense-v4", horizon=700, obs_dim=31,
             metric="success", expert="antmaze", n_demos=200, obs_keys=_GOAL_KEYS,
-            success=InfoFlag("success"),
+            success=InfoFlag("success"), demo_format="npz",
             description="AntMaze U-maze, 31-d state, success = within 0.45 of goal at step 700",
         ),
         TaskSpec(
@@ -140,7 +144,7 @@ TASKS: dict[str, TaskSpec] = {
             # the expert demos are antmaze's. The recipe key `action_noise` sets another σ.
             name="antmaze-noisy", env_id="AntMaze_UMazeDense-v4", horizon=700, obs_dim=31,
             metric="success", expert="antmaze", n_demos=200, obs_keys=_GOAL_KEYS,
-            success=InfoFlag("success"), action_noise=0.5, demos_of="antmaze",
+            success=InfoFlag("success"), action_noise=0.5, demos_of="antmaze", demo_format="npz",
             description="AntMaze U-maze with Gaussian action noise σ 0.5 (antmaze's demos)",
         ),
     ]
@@ -176,10 +180,13 @@ def get_task(name: str) -> TaskSpec:
 def make_env(spec: TaskSpec, render_mode: str | None = None) -> gym.Env[np.ndarray, np.ndarray]:
     """Build the task's env: flat float32 Box obs, fixed horizon, ``info['is_success']``."""
     _register()
-    env: gym.Env[Any, Any] = gym.make(
-        spec.env_id, max_episode_steps=spec.horizon, render_mode=render_mode,
-        **dict(spec.env_kwargs),
-    )
+    with warnings.catch_warnings():
+        # The paper's ids are deliberately not the newest (AntMaze v4: v5 adds contact forces).
+        warnings.filterwarnings("ignore", message=".*is out of date.*")
+        env: gym.Env[Any, Any] = gym.make(
+            spec.env_id, max_episode_steps=spec.horizon, render_mode=render_mode,
+            **dict(spec.env_kwargs),
+        )
     if spec.action_noise > 0:
         env = GaussianActionNoise(env, spec.action_noise)
     env = FlattenDictObs(env, spec.obs_keys) if spec.obs_keys else Float32Obs(env)

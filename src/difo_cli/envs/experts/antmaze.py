@@ -116,22 +116,28 @@ class AntGoalReachEnv(gym.Env[np.ndarray, np.ndarray]):
 class AntMazeExpert:
     """Acts on the 31-d AntMaze state (27 ant, desired goal 2, achieved goal 2).
 
-    Waypoints are the centres of the cells on a shortest path to the goal cell (each moved by a
-    small random offset), then the exact goal; the ant moves on to the next one within
-    ``switch_radius`` of the current one. ``action_noise`` adds Gaussian noise to the policy's
-    (deterministic) action, for diverse demos.
+    At each new goal it plans the centreline of a shortest cell path (BFS over the maze grid,
+    cell centres moved by a small random offset, then the exact goal) and then pursues the point
+    ``lookahead`` metres ahead of the ant's closest point on it, which keeps the ant near the
+    corridor's middle and off the walls. Within ``hold_distance`` of the goal it feeds the
+    policy the goal vector times ``hold_gain``: the policy was trained to stand within 0.5 m of
+    its target, and the maze's success needs 0.45. ``action_noise`` adds Gaussian noise to the
+    policy's (deterministic) action, for diverse demos.
+
+    Measured before choosing these (policy at 4M steps, 30 episodes each, env seeds 1000+):
+    cell-centre waypoints switched within 1 m gave 15/20 with σ 0.1 and 11/20 without noise;
+    pursuit with lookahead 2 m 15/30, 3 m with hold gain 2 23/30, 4 m with gain 3 21/30.
     """
 
     def __init__(self, env: gym.Env[Any, Any], rng: np.random.Generator, policy: ExpertPolicy,
-                 action_noise: float = 0.1, waypoint_jitter: float = 0.2, switch_radius: float = 1.0) -> None:
+                 action_noise: float = 0.1, waypoint_jitter: float = 0.2, lookahead: float = 3.0,
+                 hold_distance: float = 1.5, hold_gain: float = 2.0) -> None:
         self.maze = env.unwrapped.maze  # type: ignore[attr-defined]
         self.rng, self.policy = rng, policy
         self.action_noise, self.waypoint_jitter = action_noise, waypoint_jitter
-        self.switch_radius = switch_radius
+        self.lookahead, self.hold_distance, self.hold_gain = lookahead, hold_distance, hold_gain
         self._goal: np.ndarray | None = None
-        self._successors: dict[Cell, Cell] = {}
-        self._cell: Cell = (0, 0)
-        self._offset = np.zeros(2)
+        self._path = np.zeros((0, 2))
 
     def _rowcol(self, xy: np.ndarray) -> Cell:
         r, c = self.maze.cell_xy_to_rowcol(xy)
@@ -139,28 +145,41 @@ class AntMazeExpert:
 
     def _plan(self, goal: np.ndarray, xy: np.ndarray) -> None:
         self._goal = goal.copy()
-        self._successors = shortest_path_successors(self.maze.maze_map, self._rowcol(goal))
-        self._advance(self._rowcol(xy))
+        successors = shortest_path_successors(self.maze.maze_map, self._rowcol(goal))
+        cell, goal_cell = self._rowcol(xy), self._rowcol(goal)
+        points = [np.asarray(xy, float)]
+        while cell != goal_cell and cell in successors:
+            cell = successors[cell]
+            if cell != goal_cell:
+                centre = np.asarray(self.maze.cell_rowcol_to_xy(np.array(cell)), float)
+                points.append(centre + self.rng.uniform(-self.waypoint_jitter, self.waypoint_jitter, 2))
+        points.append(np.asarray(goal, float))
+        self._path = np.array(points)
 
-    def _advance(self, cell: Cell) -> None:
-        self._cell = self._successors.get(cell, cell)
-        j = self.waypoint_jitter
-        self._offset = self.rng.uniform(-j, j, 2)
-
-    def _waypoint(self, goal: np.ndarray) -> np.ndarray:
-        assert self._goal is not None
-        if self._cell == self._rowcol(goal):
-            return goal
-        return np.asarray(self.maze.cell_rowcol_to_xy(np.array(self._cell)), float) + self._offset
+    def _pursuit_point(self, xy: np.ndarray) -> np.ndarray:
+        """The point ``lookahead`` metres along the path beyond the one closest to ``xy``."""
+        starts, ends = self._path[:-1], self._path[1:]
+        seg = ends - starts
+        lengths2 = np.maximum(np.einsum("ij,ij->i", seg, seg), 1e-9)
+        t = np.clip(np.einsum("ij,ij->i", xy - starts, seg) / lengths2, 0, 1)
+        closest = starts + t[:, None] * seg
+        i = int(np.argmin(np.linalg.norm(closest - xy, axis=1)))
+        point, left = closest[i], self.lookahead
+        for end in self._path[i + 1:]:
+            step = float(np.linalg.norm(end - point))
+            if step >= left:
+                return point + (end - point) * (left / step)
+            left -= step
+            point = end
+        return self._path[-1]
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         ant_obs, goal, xy = obs[:ANT_OBS], obs[ANT_OBS:ANT_OBS + 2], obs[ANT_OBS + 2:ANT_OBS + 4]
         if self._goal is None or np.linalg.norm(goal - self._goal) > 1e-3:
             self._plan(goal, xy)
-        target = self._waypoint(goal)
-        if target is not goal and np.linalg.norm(target - xy) < self.switch_radius:
-            self._advance(self._cell)
-            target = self._waypoint(goal)
+        target = self._pursuit_point(xy)
+        if np.linalg.norm(goal - xy) < self.hold_distance and np.allclose(target, goal):
+            target = xy + self.hold_gain * (goal - xy)
         action = self.policy.act(policy_input(ant_obs, xy, target))
         action = action + self.action_noise * self.rng.standard_normal(action.shape)
         return np.clip(action, -1.0, 1.0).astype(np.float32)

@@ -78,11 +78,17 @@ class ExpertPolicy:
         self.model = model
         self.obs_mean, self.obs_std = obs_mean, np.sqrt(obs_var + 1e-8)
         self.clip_obs = clip_obs
+        space = model.action_space
+        self.low, self.high = space.low, space.high  # type: ignore[attr-defined]
 
     def act(self, policy_obs: np.ndarray) -> np.ndarray:
+        """What ``predict(deterministic=True)`` returns, without its per-call checks and
+        conversions (a third of a collection's time went there)."""
         norm = np.clip((policy_obs - self.obs_mean) / self.obs_std, -self.clip_obs, self.clip_obs)
-        action, _ = self.model.predict(norm.astype(np.float32), deterministic=True)
-        return np.asarray(action, np.float32)
+        with torch.no_grad():
+            mean = self.model.policy._predict(torch.as_tensor(norm, dtype=torch.float32)[None],
+                                              deterministic=True)
+        return np.clip(mean[0].numpy(), self.low, self.high).astype(np.float32)
 
 
 def policy_dir(datasets_root: Path, task_name: str) -> Path:
