@@ -1,5 +1,6 @@
-"""Experiment operations on real runs: TensorBoard events."""
+"""Experiment operations on real runs: TensorBoard events, videos, plots, kept checkpoints."""
 
+import time
 from pathlib import Path
 
 import pytest
@@ -107,3 +108,20 @@ def test_checkpoints_kept_at_fractions_of_the_budget(sine_run: RunDir) -> None:
         steps[pct] = state["env_steps"]
         assert sine_run.checkpoint_file(f"at-{pct}pct", "discriminator.pt").is_file()
     assert steps == {20: 128, 40: 128, 60: 256, 80: 256}
+
+
+def test_a_seed_trained_twice_counts_once_in_the_curves(tmp_path: Path) -> None:
+    """A stopped run and the finished rerun of the same seed (a sweep after a crash) make one
+    seed, the finished one."""
+    from difo_cli.curves import collect_curves
+
+    recipe = recipes.load(SMOKE / "sine-difo.yaml")
+    stopped, _ = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    stopped.update_meta(status="running", pid=2**22 + 12345)  # as a killed run looks
+    lines = (stopped.path / "eval.csv").read_text().splitlines(keepends=True)
+    (stopped.path / "eval.csv").write_text("".join(lines[:2]))  # it got as far as step 128
+    time.sleep(1.1)  # run dirs are named by the second
+    train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    assert stopped.status() == "stopped"
+    (curve,) = collect_curves(RunDir.find(tmp_path))
+    assert curve.n_seeds == 1 and list(curve.steps) == [128, 256]  # the finished run's evaluations

@@ -94,7 +94,7 @@ def collect_curves(runs: list[RunDir], metric: Metric = "auto", panel_key: str =
         unit = members[0].recipe().budget.unit
         chosen = _metric_of(members[0].evals(), metric)
         per_seed = []
-        for run in sorted(members, key=lambda r: r.meta().get("seed", 0)):
+        for run in _one_run_per_seed(members):
             rows = run.evals()
             per_seed.append((np.array([r[unit] for r in rows]), np.array([r[COLUMN[chosen]] for r in rows])))
         end = min(s[-1] for s, _ in per_seed)
@@ -106,6 +106,15 @@ def collect_curves(runs: list[RunDir], metric: Metric = "auto", panel_key: str =
             expert=_expert_level(members[0], chosen),
         ))
     return curves
+
+
+def _one_run_per_seed(runs: list[RunDir]) -> list[RunDir]:
+    """A seed trained again after a crash (or a sweep rerun) counts once: its finished run, else
+    its latest."""
+    chosen: dict[int, RunDir] = {}
+    for run in sorted(runs, key=lambda r: (r.status() == "finished", str(r.meta().get("started", "")))):
+        chosen[int(run.meta().get("seed", 0))] = run
+    return [chosen[seed] for seed in sorted(chosen)]
 
 
 def _mean_std(values: np.ndarray, percent: bool) -> str:
