@@ -426,7 +426,7 @@ def runs_(
             meta, recipe, evals = run.meta(), run.recipe(), run.evals()
             rows = run.metrics()
             unit = recipe.budget.unit
-            done = int(rows[-1].get(unit, 0)) if rows else 0
+            done = max([int(r.get(unit, 0)) for r in rows[-1:]] + [int(e[unit]) for e in evals[-1:]] + [0])
             last = ""
             if evals:
                 e = evals[-1]
