@@ -67,42 +67,49 @@ def test_parallel_seeds_survive_a_killed_worker(tmp_path: Path) -> None:
 
 
 PPO = "rl={algo: ppo, n_envs: 4, n_steps: 64, batch_size: 64, n_epochs: 2, net_arch: [32, 32]}"
+# (smoke recipe, extra overrides, budget unit, budget, checkpoint.every, eval.every, kill past)
+RESUMABLE = {
+    "sac": ("sine-difo", [], "env_steps", 4096, 1024, 512, 1600),
+    "ppo": ("sine-difo", [PPO], "env_steps", 4096, 1024, 512, 1600),
+    "bco": ("sine-bco", [], "env_steps", 8192, 2048, 1024, 3000),
+    "bc": ("sine-bc", ["log_every=500"], "batches", 12000, 3000, 1500, 4000),
+}
 
 
-@pytest.mark.parametrize("backend", ["sac", "ppo"])
-def test_killed_run_resumes_to_its_budget_without_duplicate_rows(backend: str, tmp_path: Path) -> None:
+@pytest.mark.parametrize("case", list(RESUMABLE))
+def test_killed_run_resumes_to_its_budget_without_duplicate_rows(case: str, tmp_path: Path) -> None:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
+    name, extra, unit, budget, every, eval_every, kill_past = RESUMABLE[case]
     runs = tmp_path / "runs"
-    overrides = ["budget.env_steps=4096", "checkpoint.every=1024", "eval.every=512"]
-    if backend == "ppo":
-        overrides.append(PPO)
-    cmd = difo("train", str(SMOKE / "sine-difo.yaml"), "--runs", str(runs),
+    overrides = [f"budget.{unit}={budget}", f"checkpoint.every={every}", f"eval.every={eval_every}", *extra]
+    cmd = difo("train", str(SMOKE / f"{name}.yaml"), "--runs", str(runs),
                *[a for o in overrides for a in ("--set", o)])
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list(runs.glob("*/*/checkpoints/resume/state.json")):
-        time.sleep(0.1)
+        time.sleep(0.05)
     (run_path,) = [p.parents[2] for p in runs.glob("*/*/checkpoints/resume/state.json")]
     run = RunDir(run_path)
-    while time.monotonic() < deadline and run.metrics()[-1]["env_steps"] < 1600:
-        time.sleep(0.05)  # past the resume point, so there are rows to roll back
+    while time.monotonic() < deadline and run.metrics()[-1][unit] < kill_past:
+        time.sleep(0.02)  # past the resume point, so there are rows to roll back
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert run.meta()["status"] == "running" and run.status() == "stopped"
-    assert run.metrics()[-1]["env_steps"] < 4096
+    assert run.metrics()[-1][unit] < budget
 
     done = subprocess.run(difo("train", "--resume", str(run_path)), cwd=ROOT, capture_output=True,
                           text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
     meta = run.meta()
     assert meta["status"] == "finished" and len(meta["resumed"]) == 1
-    steps = [r["env_steps"] for r in run.metrics()]
-    assert steps == sorted(set(steps)) and steps[-1] == 4096  # continuous, no duplicates
-    assert [int(r["env_steps"]) for r in run.evals()] == list(range(512, 4097, 512))
+    steps = [r[unit] for r in run.metrics()]
+    assert steps == sorted(set(steps)) and steps[-1] == budget  # continuous, no duplicates
+    eval_steps = list(range(eval_every, budget + 1, eval_every))
+    assert [int(r[unit]) for r in run.evals()] == eval_steps
     events = EventAccumulator(str(run_path / "tb"))
     events.Reload()
-    assert [e.step for e in events.Scalars("eval/return_mean")] == list(range(512, 4097, 512))
+    assert [e.step for e in events.Scalars("eval/return_mean")] == eval_steps
     assert not [p for p in run_path.rglob("*") if p.name.startswith(".tmp")]
     again = subprocess.run(difo("train", "--resume", str(run_path)), cwd=ROOT, capture_output=True,
                            text=True)

@@ -60,7 +60,7 @@ def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, Demo
 
 
 class Trainer(Protocol):
-    def learn(self) -> EvalResult: ...
+    def learn(self, resume_from: RunDir | None = None) -> EvalResult: ...
 
     def close(self) -> None: ...
 
@@ -135,13 +135,9 @@ def resume(run: RunDir, datasets_root: Path, command: str,
         why = "is still running" if status == "running" else "has finished"
         raise RunError(f"{run.path} {why}; --resume continues a stopped or failed run")
     recipe, meta = run.recipe(), run.meta()
-    if METHODS[recipe.method.name].trainer != "adversarial":
-        raise RunError(f"{run.path}: --resume continues the adversarial methods (SAC or PPO); "
-                       f"{recipe.method.name} runs are short, train them again")
     device = _prepare(recipe)
     task, demos = load_task_demos(recipe, datasets_root)
     trainer = make_trainer(recipe, task, demos, int(meta["seed"]), device, run, progress)
-    assert isinstance(trainer, AdversarialTrainer)
     run.update_meta(status="running", finished=None, host=socket.gethostname(), pid=os.getpid(),
                     resumed=[*meta.get("resumed", []), {"command": command,
                                                         "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}])

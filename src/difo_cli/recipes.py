@@ -62,7 +62,7 @@ class EvalConfig(_Frozen):
 class CheckpointConfig(_Frozen):
     every: Annotated[int, Field(gt=0)] = Field(
         default=100_000, description="Write a resume point (checkpoints/resume/) every this many "
-        "env steps; `difo train --resume RUN` continues from the last one."
+        "env steps (BC: batches); `difo train --resume RUN` continues from the last one."
     )
     at_fractions: list[Annotated[float, Field(gt=0, lt=1)]] = Field(
         default=[0.2, 0.4, 0.6, 0.8], description="Also keep the checkpoint of the first "

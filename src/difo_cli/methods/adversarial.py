@@ -28,14 +28,7 @@ from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec
 from difo_cli.methods.base import AdversarialConfig, Discriminator, FrozenReward, TransitionBatch
 from difo_cli.methods.recording import ProgressFn, Recorder, mean_or_nan
-from difo_cli.methods.resume import (
-    agent_state,
-    replay_arrays,
-    restore_agent,
-    restore_replay,
-    restore_rng,
-    rng_state,
-)
+from difo_cli.methods.resume import agent_state, replay_arrays, restore_agent, restore_replay
 from difo_cli.recipes import Recipe
 from difo_cli.rl.agents import SACConfig, SupervisedPolicyConfig, build_agent, make_vec_env
 from difo_cli.rl.evaluation import EvalResult
@@ -97,7 +90,7 @@ class AdversarialTrainer:
             raise ValueError("adversarial training needs an adversarial method, budget.env_steps "
                              "and rl.algo sac or ppo")
         self.recipe, self.task, self.total_steps = recipe, task, recipe.budget.env_steps
-        self.seed, self.run = seed, run
+        self.seed = seed
         self.resumed = False
         self.config: AdversarialConfig = config
         self.discriminator = discriminator.to(device)
@@ -183,15 +176,12 @@ class AdversarialTrainer:
     def save_resume_point(self, callback: _RoundCallback) -> None:
         """Called at the start of a rollout, when the previous round (its agent update too) is
         complete."""
-        if self.run is None:
-            return
         steps = self.agent.num_timesteps
         tensors = {"agent": agent_state(self.agent), "discriminator": self.discriminator.state_dict(),
                    "disc_optimizer": self.disc_optimizer.state_dict(), "expert": self.expert.state(),
-                   "rng": rng_state(), "disc_sums": dict(callback.disc_sums),
-                   "disc_rounds": callback.disc_rounds}
+                   "disc_sums": dict(callback.disc_sums), "disc_rounds": callback.disc_rounds}
         arrays: dict[str, np.ndarray] = {}
-        state: dict[str, Any] = {"recorder": self.recorder.state()}
+        state: dict[str, Any] = {}
         if isinstance(self.agent_transitions, RelabelingReplayBuffer):
             arrays, state["replay"] = replay_arrays(self.agent_transitions)
         elif isinstance(self.agent_transitions, TransitionHistory):
@@ -202,17 +192,15 @@ class AdversarialTrainer:
             rms = self.venv.ret_rms
             arrays |= {"ret_rms/mean": np.asarray(rms.mean), "ret_rms/var": np.asarray(rms.var),
                        "ret_rms/count": np.asarray(rms.count)}
-        self.run.save_resume_point(steps, tensors, arrays, state)
-        self.run.log(f"resume point at {steps} env steps")
+        self.recorder.save_resume_point(steps, tensors, arrays, state)
 
     def restore(self, run: RunDir) -> tuple[dict[str, float], int]:
         """Continue from the run's resume point; returns the round callback's partial sums."""
-        tensors, arrays, state = run.load_resume_point()
+        tensors, arrays, state = self.recorder.load_resume_point(run)
         restore_agent(self.agent, tensors["agent"])
         self.discriminator.load_state_dict(tensors["discriminator"])
         self.disc_optimizer.load_state_dict(tensors["disc_optimizer"])
         self.expert.restore(tensors["expert"])
-        self.recorder.restore(state["recorder"])
         if "replay" in state and isinstance(self.agent_transitions, RelabelingReplayBuffer):
             restore_replay(self.agent_transitions, arrays, state["replay"])
         if "history" in state and isinstance(self.agent_transitions, TransitionHistory):
@@ -226,8 +214,6 @@ class AdversarialTrainer:
         if isinstance(self.discriminator, FrozenReward):
             self.discriminator.requires_grad_(False)
         steps = int(state["step"])
-        run.rewind(steps, "env_steps")
-        restore_rng(tensors["rng"])
         self.venv.seed(self.seed + steps)  # fresh episodes, seeded by where the run resumes
         self.resumed = True
         return tensors["disc_sums"], tensors["disc_rounds"]

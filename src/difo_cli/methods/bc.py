@@ -109,14 +109,21 @@ class BCTrainer:
                                self.config.l2_weight)
         self.recorder = Recorder(recipe, task, seed, run, progress, self.total_batches, unit="batches")
 
-    def learn(self) -> EvalResult:
-        """Fit in chunks up to the next log or evaluation; evaluate at the end too."""
+    def learn(self, resume_from: RunDir | None = None) -> EvalResult:
+        """Fit in chunks up to the next log, evaluation or resume point; evaluate at the end too."""
         rec, done = self.recorder, 0
         sums: dict[str, float] = defaultdict(float)
         since_log = 0
+        if resume_from is not None:
+            tensors, _, state = rec.load_resume_point(resume_from)
+            self.agent.policy.load_state_dict(tensors["policy"])
+            self.fitter.optimizer.load_state_dict(tensors["optimizer"])
+            self.generator.set_state(tensors["generator"])
+            sums.update(tensors["sums"])
+            done, since_log = int(state["step"]), int(state["since_log"])
         result: EvalResult | None = None
         while done < self.total_batches:
-            chunk = min(rec.next_log, rec.next_eval, self.total_batches) - done
+            chunk = min(rec.next_log, rec.next_eval, rec.next_checkpoint, self.total_batches) - done
             for k, v in self.fitter.fit(self.obs, self.acts, chunk, self.config.batch_size,
                                         self.generator).items():
                 sums[k] += v * chunk
@@ -127,6 +134,11 @@ class BCTrainer:
                 since_log = 0
             if rec.eval_due(done) or done == self.total_batches:
                 result = rec.evaluate(self.agent, done, {"policy": self.agent.policy})
+            if rec.checkpoint_due(done) and done < self.total_batches:
+                tensors = {"policy": self.agent.policy.state_dict(),
+                           "optimizer": self.fitter.optimizer.state_dict(),
+                           "generator": self.generator.get_state(), "sums": dict(sums)}
+                rec.save_resume_point(done, tensors, {}, {"since_log": since_log})
             rec.report(done, float("nan"), float("nan"))
         if result is None:
             raise RuntimeError("budget.batches must be positive")

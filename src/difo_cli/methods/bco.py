@@ -126,7 +126,7 @@ class BCOTrainer:
     ) -> None:
         if not isinstance(recipe.method, BCOConfig) or recipe.budget.env_steps is None:
             raise ValueError("BCOTrainer needs a bco recipe with budget.env_steps")
-        self.config, self.total_steps = recipe.method, recipe.budget.env_steps
+        self.config, self.total_steps, self.seed = recipe.method, recipe.budget.env_steps, seed
         self.venv = make_vec_env(task, recipe.rl.n_envs, seed)
         self.agent = build_agent(recipe.rl, self.venv, seed, device)
         pairs = demos.obs_pairs()
@@ -148,6 +148,7 @@ class BCOTrainer:
         self.recorder = Recorder(recipe, task, seed, run, progress, self.total_steps)
         self.episode_returns: list[float] = []
         self.episode_successes: list[float] = []
+        self.episodes_before = 0  # episodes finished before a resume (their returns are not kept)
         self._obs = self.venv.reset()
 
     def collect(self, n_steps_per_env: int) -> None:
@@ -178,8 +179,44 @@ class BCOTrainer:
                                 self.config.batch_size, self.generator)
         return {"bco/inverse_loss": inverse_loss, "bco/buffer_size": float(self.buffer.size()), **stats}
 
-    def learn(self) -> EvalResult:
+    def save_resume_point(self, steps: int, iterations: int) -> None:
+        b = self.buffer
+        self.recorder.save_resume_point(steps, {
+            "policy": self.agent.policy.state_dict(), "optimizer": self.fitter.optimizer.state_dict(),
+            "inverse": self.inverse.state_dict(), "inverse_optimizer": self.inverse_optimizer.state_dict(),
+            "generator": self.generator.get_state(), "episode_returns": self.episode_returns[-100:],
+            "episode_successes": self.episode_successes[-100:],
+        }, {"buffer/obs": b.obs.cpu().numpy(), "buffer/acts": b.acts.cpu().numpy(),
+            "buffer/next_obs": b.next_obs.cpu().numpy()},
+            {"iterations": iterations, "n_episodes": self.episodes_before + len(self.episode_returns),
+             "buffer_pos": b.pos,
+             "buffer_full": b.full})
+
+    def restore(self, run: RunDir) -> tuple[int, int]:
+        """Continue from the run's resume point; returns (env steps, iterations) done."""
+        tensors, arrays, state = self.recorder.load_resume_point(run)
+        self.agent.policy.load_state_dict(tensors["policy"])
+        self.fitter.optimizer.load_state_dict(tensors["optimizer"])
+        self.inverse.load_state_dict(tensors["inverse"])
+        self.inverse_optimizer.load_state_dict(tensors["inverse_optimizer"])
+        self.generator.set_state(tensors["generator"])
+        b = self.buffer
+        for name in ("obs", "acts", "next_obs"):
+            getattr(b, name).copy_(torch.as_tensor(arrays[f"buffer/{name}"]))
+        b.pos, b.full = state["buffer_pos"], state["buffer_full"]
+        # Only the last 100 episodes feed the train/ statistics; the count stays exact.
+        self.episode_returns = list(tensors["episode_returns"])
+        self.episode_successes = list(tensors["episode_successes"])
+        self.episodes_before = state["n_episodes"] - len(self.episode_returns)
+        steps = int(state["step"])
+        self.venv.seed(self.seed + steps)  # fresh episodes, seeded by where the run resumes
+        self._obs = self.venv.reset()
+        return steps, int(state["iterations"])
+
+    def learn(self, resume_from: RunDir | None = None) -> EvalResult:
         rec, steps, iterations = self.recorder, 0, 0
+        if resume_from is not None:
+            steps, iterations = self.restore(resume_from)
         result: EvalResult | None = None
         while steps < self.total_steps:
             stats = self.iteration()
@@ -188,11 +225,13 @@ class BCOTrainer:
             train = (mean_or_nan(self.episode_successes[-100:]), mean_or_nan(self.episode_returns[-100:]))
             if rec.log_due(steps) or done:
                 rec.write_metrics(steps, {"train/success_rate": train[0], "train/return_mean": train[1],
-                                          "train/episodes": len(self.episode_returns),
+                                          "train/episodes": self.episodes_before + len(self.episode_returns),
                                           "bco/iterations": iterations, **stats})
             if rec.eval_due(steps) or done:
                 result = rec.evaluate(self.agent, steps, {"policy": self.agent.policy,
                                                           "inverse_dynamics": self.inverse})
+            if rec.checkpoint_due(steps) and not done:
+                self.save_resume_point(steps, iterations)
             rec.report(steps, *train)
         if result is None:
             raise RuntimeError("budget.env_steps must be positive")

@@ -13,6 +13,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 from torch import nn
 
+from difo_cli.methods.resume import restore_rng, rng_state
 from difo_cli.rl.agents import make_vec_env
 from difo_cli.rl.evaluation import EvalResult, evaluate
 
@@ -94,6 +95,24 @@ class Recorder:
                 "last_eval_step": self.last_eval_step, "last_log_step": self.last_log_step,
                 "next_log": self.next_log, "next_eval": self.next_eval,
                 "next_checkpoint": self.next_checkpoint, "fractions_kept": self.fractions_kept}
+
+    def save_resume_point(self, steps: int, tensors: dict[str, Any], arrays: dict[str, np.ndarray],
+                          state: dict[str, Any]) -> None:
+        """A trainer's resume point, with the global RNGs and this recorder's schedule added."""
+        if self.run is None:
+            return
+        self.run.save_resume_point(steps, {**tensors, "rng": rng_state()}, arrays,
+                                   {"recorder": self.state(), **state})
+        self.run.log(f"resume point at {steps} {self.unit}")
+
+    def load_resume_point(self, run: RunDir) -> tuple[dict[str, Any], dict[str, np.ndarray], dict[str, Any]]:
+        """Restore the schedule and the global RNGs from ``run``'s resume point and forget what
+        was recorded after it; the trainer restores its own parts from what is returned."""
+        tensors, arrays, state = run.load_resume_point()
+        self.restore(state["recorder"])
+        run.rewind(int(state["step"]), self.column)
+        restore_rng(tensors["rng"])
+        return tensors, arrays, state
 
     def restore(self, state: dict[str, Any]) -> None:
         self.start = time.perf_counter() - state["elapsed"]
