@@ -1,9 +1,9 @@
-"""Run several seeds at once, each in its own process and run directory.
+"""Run many training jobs at once, each in its own process and run directory: on this
+machine (``spawn``ed processes, at most ``workers`` at a time) or as Ray tasks on a cluster.
 
-The local launcher is a process pool (``spawn``, so each seed starts from a clean interpreter);
-one seed failing never stops the others: its outcome says what went wrong and where its log is.
-Every job writes its output to ``<runs>/<recipe>/logs/s<seed>-<stamp>.log`` and reports progress
-through a queue, so the caller can draw one live table for all of them.
+A job failing, or its process dying, never stops the others: its outcome says what went wrong
+and where its log is. Every job writes its output to ``<runs>/<recipe>/logs/s<seed>-<stamp>.log``
+and reports progress through a queue, so the caller can draw one live table for all of them.
 """
 
 from __future__ import annotations
@@ -47,9 +47,8 @@ class SeedOutcome:
     error: str | None = None
 
 
-# What a worker reports about its job: a Progress while training, its run directory once
-# created, and its SeedOutcome at the end.
-Report = Progress | Path | SeedOutcome
+# Called with (job index, report) for each report a worker sends while its job runs: a Progress,
+# or its run directory once created. (Its SeedOutcome, sent last, is returned instead.)
 OnReport = Callable[[int, Progress | Path], None]
 
 
