@@ -202,3 +202,14 @@ def test_ray_launcher_runs_seeds_as_ray_tasks(ray_cluster: tuple[str, dict[str, 
                      "pytest")
     assert by_seed[0].evals() and [r["return_mean"] for r in by_seed[0].evals()] == pytest.approx(
         [r["return_mean"] for r in local.evals()])  # same seed, same numbers, wherever it ran
+
+
+def test_resume_without_a_resume_point_leaves_the_run_as_it_was(tmp_path: Path) -> None:
+    from difo_cli import recipes
+    from difo_cli.experiment import train
+
+    run, _ = train(recipes.load(SMOKE / "sine-difo.yaml"), 0, tmp_path, ROOT / "datasets", "pytest")
+    run.update_meta(status="failed")
+    done = subprocess.run(difo("train", "--resume", str(run.path)), cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode == 2 and "no resume point" in done.stderr and "checkpoint.every" in done.stderr
+    assert run.meta()["status"] == "failed" and "resumed" not in run.meta()

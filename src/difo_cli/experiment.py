@@ -134,6 +134,7 @@ def resume(run: RunDir, datasets_root: Path, command: str,
     if status in ("running", "finished"):
         why = "is still running" if status == "running" else "has finished"
         raise RunError(f"{run.path} {why}; --resume continues a stopped or failed run")
+    run.require_resume_point()
     recipe, meta = run.recipe(), run.meta()
     device = _prepare(recipe)
     task, demos = load_task_demos(recipe, datasets_root)

@@ -214,11 +214,17 @@ class RunDir:
 
         atomic_dir(self.checkpoint_dir(self.RESUME), write)
 
-    def load_resume_point(self) -> tuple[dict[str, Any], dict[str, np.ndarray], dict[str, Any]]:
-        where = self.checkpoint_dir(self.RESUME)
-        if not (where / "state.json").is_file():
+    def has_resume_point(self) -> bool:
+        return (self.checkpoint_dir(self.RESUME) / "state.json").is_file()
+
+    def require_resume_point(self) -> None:
+        if not self.has_resume_point():
             raise RunError(f"{self.path}: no resume point (checkpoints/resume/); the run stopped "
                            "before its first one (recipe key checkpoint.every); train it again")
+
+    def load_resume_point(self) -> tuple[dict[str, Any], dict[str, np.ndarray], dict[str, Any]]:
+        self.require_resume_point()
+        where = self.checkpoint_dir(self.RESUME)
         tensors = torch.load(where / "state.pt", map_location="cpu", weights_only=True)
         with np.load(where / "arrays.npz", allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}

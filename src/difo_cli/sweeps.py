@@ -103,8 +103,7 @@ def plan(spec: SweepSpec, spec_path: Path, runs_root: Path, extra: tuple[str, ..
         for seed in spec.seeds:
             runs = existing.get(seed, [])
             finished = [r for r in runs if r.status() == "finished"]
-            resumable = [r for r in runs if r.status() in ("stopped", "failed")
-                         and (r.checkpoint_dir(RunDir.RESUME) / "state.json").is_file()]
+            resumable = [r for r in runs if r.status() in ("stopped", "failed") and r.has_resume_point()]
             if finished:
                 out.append(SweepPoint(recipe, seed, overrides, "skip", finished[-1].path))
             elif any(r.status() == "running" for r in runs):
