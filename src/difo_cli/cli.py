@@ -232,18 +232,22 @@ def train(
         _print_outcomes(_run_jobs(seed_jobs, [f"seed {s}" for s in seed_list], workers, launcher, address))
 
 
+@contextmanager
+def _training_bar(label: str, total: int) -> Iterator[Callable[[Progress], None]]:
+    """One run's progress bar; yields the progress callback that drives it."""
+    columns = [TextColumn(label), BarColumn(), TextColumn("{task.completed:>9,.0f}/{task.total:,.0f}"),
+               TimeElapsedColumn(), TimeRemainingColumn(), TextColumn("{task.fields[info]}")]
+    with ProgressBar(*columns, console=console, transient=False) as bar:
+        yield _progress_printer(bar, bar.add_task("train", total=total, info=""))
+
+
 def _resume(run_dir: Path, datasets: Path, command: str) -> None:
     from difo_cli.experiment import resume
     from difo_cli.runs import RunDir
 
     run = RunDir.open(run_dir)
-    recipe = run.recipe()
-    columns = [TextColumn(f"resume seed {run.meta().get('seed')}"), BarColumn(),
-               TextColumn("{task.completed:>9,.0f}/{task.total:,.0f}"), TimeElapsedColumn(),
-               TimeRemainingColumn(), TextColumn("{task.fields[info]}")]
-    with ProgressBar(*columns, console=console, transient=False) as bar:
-        tid = bar.add_task("train", total=recipe.budget.total, info="")
-        result = resume(run, datasets, command, _progress_printer(bar, tid))
+    with _training_bar(f"resume seed {run.meta().get('seed')}", run.recipe().budget.total) as show:
+        result = resume(run, datasets, command, show)
     _print_results([(run.meta().get("seed", "?"), run, result)], "final evaluation")
 
 
@@ -252,12 +256,8 @@ def _train_in_process(recipe: Recipe, seed_list: list[int], runs: Path, datasets
 
     results = []
     for s in seed_list:
-        columns = [TextColumn(f"seed {s}"), BarColumn(), TextColumn("{task.completed:>9,.0f}/"
-                   "{task.total:,.0f}"), TimeElapsedColumn(), TimeRemainingColumn(),
-                   TextColumn("{task.fields[info]}")]
-        with ProgressBar(*columns, console=console, transient=False) as bar:
-            tid = bar.add_task("train", total=recipe.budget.total, info="")
-            run, result = train_one(recipe, s, runs, datasets, command, _progress_printer(bar, tid))
+        with _training_bar(f"seed {s}", recipe.budget.total) as show:
+            run, result = train_one(recipe, s, runs, datasets, command, show)
         console.print(f"seed {s}: {run.path}")
         results.append((s, run, result))
     _print_results(results, "final evaluation")

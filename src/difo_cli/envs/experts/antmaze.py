@@ -52,7 +52,8 @@ def policy_input(ant_obs: np.ndarray, xy: np.ndarray, target: np.ndarray) -> np.
     dist = float(np.linalg.norm(d))
     if dist > MAX_TARGET_DISTANCE:
         d = d * (MAX_TARGET_DISTANCE / dist)
-    c, s = np.cos(heading(ant_obs)), np.sin(heading(ant_obs))
+    yaw = heading(ant_obs)
+    c, s = np.cos(yaw), np.sin(yaw)
     local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
     return np.concatenate([ant_obs, local]).astype(np.float32)
 
