@@ -16,7 +16,7 @@ from pathlib import Path
 from difo_cli import recipes
 from difo_cli.experiment import load_task_demos
 from difo_cli.methods.adversarial import AdversarialTrainer
-from difo_cli.methods.base import StateNormalizer
+from difo_cli.methods.base import make_normalizer
 from difo_cli.methods.registry import METHODS
 from difo_cli.runs import resolve_device, seed_everything
 
@@ -30,8 +30,8 @@ def main() -> None:
                                         f"eval.every={10 * args.steps}"])
     task, demos = load_task_demos(recipe, Path("datasets"))
     seed_everything(0)
-    disc = METHODS[recipe.method.name].build(recipe.method, demos.obs_shape,
-                                             StateNormalizer.from_pairs(demos.obs_pairs()))
+    disc = METHODS[recipe.method.name].build(recipe.method, task.obs_space,
+                                             make_normalizer(task.obs_space, demos.obs_pairs()))
     trainer = AdversarialTrainer(recipe, task, demos, disc, 0, resolve_device(recipe.device))
     buf = trainer.agent.replay_buffer  # type: ignore[union-attr]
     arrays = [buf.observations, buf.next_observations, buf.actions, buf.rewards, buf.dones,

@@ -8,6 +8,11 @@ for several (one per task), a table of the three.
 
     python benchmarks/speed.py recipes/pointmaze.yaml --steps 12800
     python benchmarks/speed.py recipes/{pointmaze,antmaze,fetchpush,door,walker,microwave}.yaml --steps 4096
+    python benchmarks/speed.py recipes/{carracing,drawer}.yaml --steps 2048 --rounds-of 1024
+
+``--rounds-of N`` shrinks a PPO round to N transitions and the discriminator steps with it
+(the pixel recipes' 64 steps per 8192 become 8 per 1024): the same work per transition, in
+rounds short enough to time. The table also gives the process's peak resident memory.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import pstats
+import resource
 import time
 from pathlib import Path
 
@@ -23,7 +29,7 @@ import torch
 from difo_cli import recipes
 from difo_cli.experiment import load_task_demos
 from difo_cli.methods.adversarial import AdversarialTrainer
-from difo_cli.methods.base import StateNormalizer
+from difo_cli.methods.base import make_normalizer
 from difo_cli.methods.registry import METHODS
 from difo_cli.rl.agents import build_agent, make_vec_env
 from difo_cli.runs import resolve_device, seed_everything
@@ -50,8 +56,8 @@ def plain_rl(recipe: recipes.Recipe, steps: int, device: str) -> float:
 def difo(recipe: recipes.Recipe, steps: int, device: str, profile: bool) -> tuple[float, pstats.Stats | None]:
     task, demos = load_task_demos(recipe, Path("datasets"))
     seed_everything(0)
-    disc = METHODS[recipe.method.name].build(recipe.method, demos.obs_shape,
-                                             StateNormalizer.from_pairs(demos.obs_pairs()))
+    disc = METHODS[recipe.method.name].build(recipe.method, task.obs_space,
+                                             make_normalizer(task.obs_space, demos.obs_pairs()))
     trainer = AdversarialTrainer(recipe, task, demos, disc, 0, device)
     prof = cProfile.Profile() if profile else None
     start = time.perf_counter()
@@ -64,22 +70,34 @@ def difo(recipe: recipes.Recipe, steps: int, device: str, profile: bool) -> tupl
     return steps / elapsed, (pstats.Stats(prof) if prof else None)
 
 
-def load(path: Path, steps: int) -> recipes.Recipe:
+def load(path: Path, steps: int, round_size: int | None = None) -> recipes.Recipe:
     # One evaluation episode at the very end: the comparison is about the training loop.
-    return recipes.load(path, [f"budget.env_steps={steps}", f"eval.every={10 * steps}", "eval.episodes=1"])
+    overrides = [f"budget.env_steps={steps}", f"eval.every={10 * steps}", "eval.episodes=1"]
+    recipe = recipes.load(path, overrides)
+    if round_size is not None and recipe.rl.algo == "ppo":
+        rl, method = recipe.rl, recipe.method
+        per_env = round_size // rl.n_envs
+        disc_steps = max(1, method.n_disc_updates_per_round * round_size // (rl.n_envs * rl.n_steps))  # type: ignore[union-attr]
+        overrides += [f"rl.n_steps={per_env}", f"method.n_disc_updates_per_round={disc_steps}"]
+        recipe = recipes.load(path, overrides)
+    return recipe
 
 
-def table(paths: list[Path], steps: int) -> None:
+def peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def table(paths: list[Path], steps: int, round_size: int | None) -> None:
     print(f"{steps} env steps per run, torch threads {torch.get_num_threads()}")
-    print("| task | backend | plain RL (steps/s) | DIFO (steps/s) | ratio |")
-    print("|---|---|---|---|---|")
+    print("| task | backend | plain RL (steps/s) | DIFO (steps/s) | ratio | peak RSS so far (MB) |")
+    print("|---|---|---|---|---|---|")
     for path in paths:
-        recipe = load(path, steps)
+        recipe = load(path, steps, round_size)
         device = resolve_device(recipe.device)
         base = plain_rl(recipe, steps, device)
         ours, _ = difo(recipe, steps, device, profile=False)
-        print(f"| {recipe.task} | {recipe.rl.algo.upper()} | {base:.0f} | {ours:.0f} | {ours / base:.2f} |",
-              flush=True)
+        print(f"| {recipe.task} | {recipe.rl.algo.upper()} | {base:.0f} | {ours:.0f} | {ours / base:.2f} "
+              f"| {peak_rss_mb():.0f} |", flush=True)
 
 
 def main() -> None:
@@ -87,13 +105,14 @@ def main() -> None:
     parser.add_argument("recipe", type=Path, nargs="+")
     parser.add_argument("--steps", type=int, default=12_800)
     parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--rounds-of", type=int, default=None, help="PPO transitions per round")
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
     if len(args.recipe) > 1:
-        table(args.recipe, args.steps)
+        table(args.recipe, args.steps, args.rounds_of)
         return
-    recipe = load(args.recipe[0], args.steps)
+    recipe = load(args.recipe[0], args.steps, args.rounds_of)
     device = resolve_device(recipe.device)
     base = plain_rl(recipe, args.steps, device)
     ours, _ = difo(recipe, args.steps, device, profile=False)

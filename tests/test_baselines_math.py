@@ -3,6 +3,7 @@
 import torch
 import torch.nn.functional as F
 
+from difo_cli.data import ObsSpace
 from difo_cli.methods.base import StateNormalizer, TransitionBatch
 from difo_cli.methods.gaifo import GaifoConfig, GaifoDiscriminator
 from difo_cli.methods.waifo import WaifoConfig, WaifoCritic
@@ -15,7 +16,7 @@ def batch(n: int, shift: float = 0.0) -> TransitionBatch:
 
 def test_gaifo_bce_and_softplus_reward() -> None:
     torch.manual_seed(0)
-    d = GaifoDiscriminator(GaifoConfig(hidden=[16]), 2, StateNormalizer((2,)))
+    d = GaifoDiscriminator(GaifoConfig(hidden=[16]), ObsSpace((2,)), StateNormalizer((2,)))
     e, a = batch(8), batch(8, 1.0)
     loss, _ = d.loss(e, a)
     logits = torch.cat([d.logits_expert_is_high(*e), d.logits_expert_is_high(*a)])
@@ -25,7 +26,7 @@ def test_gaifo_bce_and_softplus_reward() -> None:
 
 
 def test_waifo_hinge_regulariser_only_penalises_violations() -> None:
-    critic = WaifoCritic(WaifoConfig(hidden=[8], epsilon=0.5), 2, StateNormalizer((2,)))
+    critic = WaifoCritic(WaifoConfig(hidden=[8], epsilon=0.5), ObsSpace((2,)), StateNormalizer((2,)))
     e, a = batch(6), batch(6, 2.0)
     with torch.no_grad():  # a constant critic satisfies f(x_E) − f(x_A) ≤ cost everywhere
         for p in critic.net.parameters():

@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from difo_cli import recipes
+from difo_cli.data import ObsSpace
 from difo_cli.envs.registry import get_task
 from difo_cli.errors import RecipeError
 from difo_cli.experiment import load_task_demos, make_trainer
@@ -50,7 +51,7 @@ def test_bco_inverse_model_recovers_pointmaze_actions(datasets_root: Path) -> No
 
 
 def test_bco_honours_the_inverse_width() -> None:
-    model = InverseDynamics(3, 2, [17, 5], StateNormalizer((3,)))
+    model = InverseDynamics(ObsSpace((3,)), 2, [17, 5], StateNormalizer((3,)))
     assert [m.out_features for m in model.net if isinstance(m, torch.nn.Linear)] == [17, 5, 2]
 
 
@@ -77,7 +78,7 @@ def test_bc_loss_is_negative_log_likelihood_minus_entropy_plus_l2() -> None:
 
 def test_difo_na_reward_is_negated_expert_loss_and_prefers_expert_pairs() -> None:
     torch.manual_seed(0)
-    model = DifoNaReward(DifoNaConfig(units=[64, 64], emb_dim=16), 1, StateNormalizer((1,)))
+    model = DifoNaReward(DifoNaConfig(units=[64, 64], emb_dim=16), ObsSpace((1,)), StateNormalizer((1,)))
     s = torch.rand(256, 1) * 2 - 1
     expert = TransitionBatch(s, 0.5 * s)
     opt = torch.optim.Adam(model.parameters(), lr=1e-3)
@@ -121,7 +122,7 @@ def test_mse_on_agent_adds_the_agent_label_loss_on_agent_rows() -> None:
     for flag in (False, True):
         torch.manual_seed(0)
         config = DifoConfig(units=[16, 16], emb_dim=8, mse_on_agent=flag)
-        disc = DifoDiscriminator(config, 2, StateNormalizer((2,)))
+        disc = DifoDiscriminator(config, ObsSpace((2,)), StateNormalizer((2,)))
         torch.manual_seed(1)
         _, stats[flag] = disc.loss(batch, agent)
     assert stats[False]["disc/mse"] == pytest.approx(stats[False]["disc/loss_expert_label_on_expert"])

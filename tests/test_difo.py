@@ -5,7 +5,7 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from difo_cli.data import ObsPairs
+from difo_cli.data import ObsPairs, ObsSpace
 from difo_cli.methods.base import StateNormalizer, TransitionBatch
 from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 
@@ -13,7 +13,7 @@ from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 def make(dim: int = 2, **kw: object) -> DifoDiscriminator:
     torch.manual_seed(0)
     cfg = DifoConfig(emb_dim=32, units=[64, 64], **kw)  # type: ignore[arg-type]
-    return DifoDiscriminator(cfg, dim, StateNormalizer((dim,)))
+    return DifoDiscriminator(cfg, ObsSpace((dim,)), StateNormalizer((dim,)))
 
 
 def expert_next(s: torch.Tensor) -> torch.Tensor:
@@ -113,7 +113,8 @@ def test_normalizer_maps_expert_range_to_unit_box() -> None:
 def test_difo_uncond_denoises_the_joint_transition_without_a_state_condition() -> None:
     from difo_cli.methods.difo_uncond import DifoUncondConfig, DifoUncondDiscriminator
 
-    d = DifoUncondDiscriminator(DifoUncondConfig(emb_dim=16, units=[32, 32]), 3, StateNormalizer((3,)))
+    d = DifoUncondDiscriminator(DifoUncondConfig(emb_dim=16, units=[32, 32]), ObsSpace((3,)),
+                                StateNormalizer((3,)))
     obs, nxt = torch.randn(4, 3), torch.randn(4, 3)
     x0, cond = d.diffusion_inputs(obs, nxt)
     assert x0.shape == (4, 6) and cond is None and d.denoiser.condition_mlp is None

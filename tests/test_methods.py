@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from difo_cli import recipes
+from difo_cli.data import ObsSpace
 from difo_cli.errors import DataError
 from difo_cli.experiment import load_task_demos, train
 from difo_cli.methods.base import StateNormalizer, TransitionBatch
@@ -87,7 +88,7 @@ def test_discriminator_loss_falls_on_fixed_batches(name: str, datasets_root: Pat
     assert not demos.has_actions or METHODS[name].uses_expert_actions
     pairs = demos.obs_pairs()
     torch.manual_seed(0)
-    disc = METHODS[name].build(recipe.method, demos.obs_shape, StateNormalizer.from_pairs(pairs))
+    disc = METHODS[name].build(recipe.method, ObsSpace(demos.obs_shape), StateNormalizer.from_pairs(pairs))
     expert = TransitionBatch(torch.as_tensor(pairs.obs[:128]), torch.as_tensor(pairs.next_obs[:128]))
     agent_obs = torch.rand(128, 1)
     agent = TransitionBatch(agent_obs, (agent_obs + 0.3).clamp(0, 1))

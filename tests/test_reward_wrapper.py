@@ -37,6 +37,6 @@ def test_terminal_observation_is_the_next_state_at_episode_ends() -> None:
 def test_history_keeps_only_the_latest_transitions() -> None:
     from difo_cli.rl.reward_wrapper import TransitionHistory
 
-    h = TransitionHistory(4, (1,), "cpu")
+    h = TransitionHistory(4, (1,), np.dtype(np.float32), "cpu")
     h.add(np.arange(6, dtype=np.float32)[:, None], np.arange(6, dtype=np.float32)[:, None] + 10)
     assert h.size() == 4 and sorted(h.obs[:, 0].tolist()) == [2, 3, 4, 5]

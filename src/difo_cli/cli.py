@@ -82,7 +82,7 @@ def tasks() -> None:
 
     table = Table("task", "env id", "state", "horizon", "metric", "demos", "description")
     for t in TASKS.values():
-        table.add_row(t.name, t.env_id, str(t.obs_dim), str(t.horizon), t.metric, str(t.n_demos),
+        table.add_row(t.name, t.env_id, t.obs_label, str(t.horizon), t.metric, str(t.n_demos),
                       t.description)
     console.print(table)
 

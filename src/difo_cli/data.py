@@ -12,7 +12,7 @@ import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 
@@ -21,6 +21,32 @@ from difo_cli.files import atomic_dir, atomic_save_npz
 
 FORMAT_VERSION = 1
 Flatten = Callable[[Any], np.ndarray]
+ArrayT = TypeVar("ArrayT", bound=Any)  # a NumPy array or a torch tensor
+
+
+@dataclass(frozen=True)
+class ObsSpace:
+    """What the networks see: vector states (D,), or stacked frames (n·C, H, W) with the
+    newest frame's ``frame_channels`` channels last."""
+
+    shape: tuple[int, ...]
+    frame_channels: int = 0
+
+    @property
+    def is_pixels(self) -> bool:
+        return len(self.shape) == 3
+
+    @property
+    def newest_frame_shape(self) -> tuple[int, ...]:
+        """What DIFO denoises: the whole next state, or the newest frame of it."""
+        return (self.frame_channels, *self.shape[1:]) if self.is_pixels else self.shape
+
+    def newest_frame(self, x: ArrayT) -> ArrayT:
+        return x[:, -self.frame_channels :] if self.is_pixels else x
+
+    def joint_shape(self, n_inputs: int) -> tuple[int, ...]:
+        """The shape of ``n_inputs`` observations concatenated along dim 1 (features or channels)."""
+        return (n_inputs * self.shape[0], *self.shape[1:])
 
 
 @dataclass(frozen=True)
@@ -85,7 +111,7 @@ class DemoSet:
         dones = np.concatenate(
             [np.eye(1, len(t), len(t) - 1, dtype=bool)[0] & t.terminal for t in self.trajectories]
         )
-        return ObsPairs(obs.astype(np.float32), next_obs.astype(np.float32), dones)
+        return ObsPairs(obs, next_obs, dones)
 
     def take(self, n: int | None) -> DemoSet:
         if n is None:
@@ -194,7 +220,7 @@ def load_demos(ref: str, root: Path, flatten: Flatten, hint: str) -> DemoSet:
 
 def _flat(flatten: Flatten, obs: Any, where: Path) -> np.ndarray:
     try:
-        out = np.asarray(flatten(obs), dtype=np.float32)
+        out = np.asarray(flatten(obs))
     except (KeyError, ValueError, TypeError) as err:
         raise DataError(f"{where}: observations do not fit the task ({err}); point "
                         "demos.dataset at demos recorded for this task") from None

@@ -27,7 +27,7 @@ from difo_cli.envs.registry import TASKS, TaskSpec, get_task, make_env
 from difo_cli.errors import DataError, RunError
 from difo_cli.files import atomic_save_npz
 from difo_cli.methods.adversarial import AdversarialTrainer
-from difo_cli.methods.base import Discriminator, StateNormalizer
+from difo_cli.methods.base import Discriminator, make_normalizer
 from difo_cli.methods.bc import BCTrainer
 from difo_cli.methods.bco import BCOTrainer
 from difo_cli.methods.recording import ProgressFn
@@ -75,8 +75,8 @@ def make_trainer(
         return BCTrainer(recipe, task, demos, seed, device, run, progress)
     if method.trainer == "bco":
         return BCOTrainer(recipe, task, demos, seed, device, run, progress)
-    normalizer = StateNormalizer.from_pairs(demos.obs_pairs())
-    discriminator = method.build(recipe.method, demos.obs_shape, normalizer)
+    obs = task.obs_space
+    discriminator = method.build(recipe.method, obs, make_normalizer(obs, demos.obs_pairs()))
     return AdversarialTrainer(recipe, task, demos, discriminator, seed, device, run, progress)
 
 
@@ -281,7 +281,7 @@ def load_discriminator(
     task, demos = load_task_demos(recipe, datasets_root)
     config = recipe.method.model_copy(update=overrides or {})
     device = resolve_device(recipe.device)
-    model = METHODS[recipe.method.name].build(config, demos.obs_shape, StateNormalizer(demos.obs_shape))
+    model = METHODS[recipe.method.name].build(config, task.obs_space, make_normalizer(task.obs_space, None))
     model.load_state_dict(torch.load(weights, map_location=device, weights_only=True))
     return task, demos, model.to(device).eval()
 

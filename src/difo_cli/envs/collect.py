@@ -14,6 +14,7 @@ from difo_cli.data import DemoSet, Trajectory
 from difo_cli.envs import sine
 from difo_cli.envs.experts.antmaze import ANTMAZE
 from difo_cli.envs.experts.door import DoorExpert
+from difo_cli.envs.experts.drawer import DrawerExpert
 from difo_cli.envs.experts.fetchpush import FetchPushExpert
 from difo_cli.envs.experts.microwave import MicrowaveExpert
 from difo_cli.envs.experts.pointmaze import PointMazeExpert
@@ -31,7 +32,7 @@ from difo_cli.versions import package_versions
 
 MIN_MEASURED_EPISODES = 50
 EXPERTS = {"pointmaze": PointMazeExpert, "fetchpush": FetchPushExpert, "microwave": MicrowaveExpert,
-           "door": DoorExpert}
+           "door": DoorExpert, "drawer": DrawerExpert}
 TRAINED_EXPERTS: dict[str, TrainedExpertSpec] = {"walker": WALKER, "antmaze": ANTMAZE}
 ExpertProgressFn = Callable[[TrainingProgress], None]
 
@@ -104,7 +105,8 @@ def _collect_rollouts(
     spec: TaskSpec, n_keep: int, seed: int, command: str, datasets_root: Path,
     on_progress: ExpertProgressFn | None,
 ) -> CollectResult:
-    """Keep the successful episodes (every episode, for a task measured by return)."""
+    """Keep the successful episodes (for a task measured by return, every episode, or those
+    reaching its ``min_return``)."""
     env = make_env(spec)
     rng = np.random.default_rng(seed)
     expert = _make_expert(spec, env, rng, datasets_root, on_progress)
@@ -127,6 +129,8 @@ def _collect_rollouts(
             done, success = term or trunc, by_return or bool(info.get("is_success", False))
         attempted += 1
         returns.append(float(np.sum(np.asarray(rews, float))))
+        if by_return and spec.min_return is not None:
+            success = returns[-1] >= spec.min_return
         successes += success
         if success and len(kept) < n_keep:
             kept.append(Trajectory(np.stack(obs_list), np.stack(acts), np.asarray(rews),
@@ -136,6 +140,8 @@ def _collect_rollouts(
         raise RuntimeError(f"the {spec.expert} expert succeeded in none of {attempted} episodes")
     meta = _metadata(spec, seed, command,
                      measured_success=None if by_return else successes / attempted,
+                     **({} if spec.min_return is None else {"min_return": spec.min_return,
+                                                           "kept_rate": successes / attempted}),
                      measured_return=float(np.mean(returns)), measured_return_std=float(np.std(returns)),
                      n_attempted=attempted, n_dropped=attempted - successes)
     return CollectResult(DemoSet(tuple(kept), meta), attempted, successes)

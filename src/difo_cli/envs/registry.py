@@ -1,5 +1,6 @@
-"""The task table: what env a task name builds, how its observation is flattened, its horizon,
-how success is read, which expert collects its demos and how many the paper used."""
+"""The task table: what env a task name builds, how its observation is flattened (or turned
+into stacked frames), its horizon, how success is read, which expert collects its demos and
+how many the paper used."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from typing import Any, Literal
 import gymnasium as gym
 import numpy as np
 
+from difo_cli.data import ObsSpace
 from difo_cli.envs.wrappers import (
     FlattenDictObs,
     Float32Obs,
@@ -22,6 +24,8 @@ from difo_cli.envs.wrappers import (
     InfoContains,
     InfoFlag,
     ObsAtLeast,
+    PixelFrames,
+    PixelObs,
     SuccessInfo,
     SuccessReader,
     flatten_obs,
@@ -48,6 +52,21 @@ class TaskSpec:
     action_noise: float = 0.0
     demos_of: str | None = None
     demo_format: Literal["minari", "npz"] = "minari"
+    pixels: PixelObs | None = None
+    min_return: float | None = None
+
+    @property
+    def obs_shape(self) -> tuple[int, ...]:
+        return self.pixels.shape if self.pixels else (self.obs_dim,)
+
+    @property
+    def obs_space(self) -> ObsSpace:
+        return ObsSpace(self.obs_shape, self.pixels.frame_channels if self.pixels else 0)
+
+    @property
+    def obs_label(self) -> str:
+        """The observation as ``difo tasks`` shows it: ``31`` or ``2×64×64 uint8``."""
+        return "×".join(map(str, self.obs_shape)) + (" uint8" if self.pixels else "")
 
     @property
     def demos_task(self) -> str:
@@ -62,7 +81,14 @@ class TaskSpec:
                 else f"difo/{self.demos_task}/expert.npz")
 
     def flatten(self, obs: Any) -> np.ndarray:
-        """Turn a raw (possibly dict, possibly batched) observation into the flat state."""
+        """Turn a raw (possibly dict, possibly batched) observation into the flat state; pixel
+        observations stay uint8 frames."""
+        if self.pixels:
+            frames = np.asarray(obs)
+            if frames.dtype != np.uint8 or frames.shape[-3:] != self.obs_shape:
+                raise ValueError(f"observations are {frames.dtype} {frames.shape[-3:]}, task "
+                                 f"'{self.name}' expects uint8 {self.obs_shape}")
+            return frames
         flat = flatten_obs(obs, self.obs_keys)
         if flat.shape[-1] != self.obs_dim:
             raise ValueError(f"flat observation has {flat.shape[-1]} features, task "
@@ -147,6 +173,23 @@ TASKS: dict[str, TaskSpec] = {
             success=InfoFlag("success"), action_noise=0.5, demos_of="antmaze", demo_format="npz",
             description="AntMaze U-maze with Gaussian action noise σ 0.5 (antmaze's demos)",
         ),
+        TaskSpec(
+            # Official notes §4.1: frame skip 2 → resize 64 → grayscale → 2 frames stacked, so the
+            # 1000-frame episode is 500 agent steps; the return is the metric. The privileged
+            # expert's episodes are kept only at return >= 900 (the paper's expert ≈ 930).
+            name="carracing", env_id="CarRacing-v3", horizon=500, obs_dim=0, metric="return",
+            expert="carracing", n_demos=1, demo_format="npz", min_return=900.0,
+            pixels=PixelObs(frame_skip=2, size=64, grayscale=True, n_frames=2),
+            description="CarRacing from pixels (2×64×64 gray), frame skip 2, 500 steps, return",
+        ),
+        TaskSpec(
+            # No reference code (official notes §4.1); see envs/drawer.py. Fixed 100 steps (the
+            # expert closes the drawer by step 78); success = info['success'] at the last step.
+            name="drawer", env_id="difo/DrawerClose-v0", horizon=100, obs_dim=0, metric="success",
+            expert="drawer", n_demos=1, success=InfoFlag("success"), demo_format="npz",
+            pixels=PixelObs(size=64),
+            description="Meta-World drawer-close from pixels (3×64×64 RGB), success at step 100",
+        ),
     ]
 }
 
@@ -166,6 +209,9 @@ def _register() -> None:
     gym.register_envs(gymnasium_robotics)
     if "difo/Sine-v0" not in gym.registry:
         gym.register("difo/Sine-v0", entry_point="difo_cli.envs.sine:SineEnv")
+    if "difo/DrawerClose-v0" not in gym.registry:
+        gym.register("difo/DrawerClose-v0", entry_point="difo_cli.envs.drawer:DrawerCloseEnv",
+                     disable_env_checker=True)
     _registered = True
 
 
@@ -178,18 +224,22 @@ def get_task(name: str) -> TaskSpec:
 
 
 def make_env(spec: TaskSpec, render_mode: str | None = None) -> gym.Env[np.ndarray, np.ndarray]:
-    """Build the task's env: flat float32 Box obs, fixed horizon, ``info['is_success']``."""
+    """Build the task's env: flat float32 Box obs (or uint8 frames), fixed horizon,
+    ``info['is_success']``."""
     _register()
     with warnings.catch_warnings():
         # The paper's ids are deliberately not the newest (AntMaze v4: v5 adds contact forces).
         warnings.filterwarnings("ignore", message=".*is out of date.*")
         env: gym.Env[Any, Any] = gym.make(
-            spec.env_id, max_episode_steps=spec.horizon, render_mode=render_mode,
-            **dict(spec.env_kwargs),
+            spec.env_id, max_episode_steps=spec.horizon * (spec.pixels.frame_skip if spec.pixels else 1),
+            render_mode=render_mode, **dict(spec.env_kwargs),
         )
     if spec.action_noise > 0:
         env = GaussianActionNoise(env, spec.action_noise)
-    env = FlattenDictObs(env, spec.obs_keys) if spec.obs_keys else Float32Obs(env)
+    if spec.pixels:
+        env = PixelFrames(env, spec.pixels)
+    else:
+        env = FlattenDictObs(env, spec.obs_keys) if spec.obs_keys else Float32Obs(env)
     if spec.success is not None:
         env = SuccessInfo(env, spec.success, sticky=spec.sticky_success)
     return env

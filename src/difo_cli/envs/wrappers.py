@@ -1,11 +1,14 @@
-"""Wrappers that give every task a flat float32 ``Box`` observation and ``info['is_success']``."""
+"""Wrappers that give every task a flat float32 ``Box`` observation (or stacked uint8 frames)
+and ``info['is_success']``."""
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+import cv2
 import gymnasium as gym
 import numpy as np
 
@@ -126,3 +129,60 @@ class SuccessInfo(gym.Wrapper[np.ndarray, Any, np.ndarray, Any]):
         self._reached = self._reached or now
         info["is_success"] = self._reached if self.sticky else now
         return obs, float(rew), term, trunc, info
+
+
+@dataclass(frozen=True)
+class PixelObs:
+    """How a pixel task's frames become its observation (official notes §4.1, CarRacing)."""
+
+    frame_skip: int = 1
+    size: int = 64
+    grayscale: bool = False
+    n_frames: int = 1
+
+    @property
+    def frame_channels(self) -> int:
+        return 1 if self.grayscale else 3
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return (self.n_frames * self.frame_channels, self.size, self.size)
+
+
+class PixelFrames(gym.Wrapper[np.ndarray, Any, Any, Any]):
+    """Frame skip (the action repeated, rewards summed, stopping at an episode's end), then each
+    RGB frame resized, optionally grayscaled, and the last ``n_frames`` stacked channel-first,
+    oldest first, as uint8. Channel-first so SB3 takes it as an image without a transpose."""
+
+    def __init__(self, env: gym.Env[Any, Any], layout: PixelObs) -> None:
+        super().__init__(env)
+        self.layout = layout
+        self.observation_space = gym.spaces.Box(0, 255, layout.shape, np.uint8)
+        self._frames: deque[np.ndarray] = deque(maxlen=layout.n_frames)
+
+    def _frame(self, image: np.ndarray) -> np.ndarray:
+        size = self.layout.size
+        if image.shape[:2] != (size, size):
+            image = cv2.resize(image, (size, size), interpolation=cv2.INTER_AREA)
+        if self.layout.grayscale:
+            return cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)[None]
+        return np.ascontiguousarray(image.transpose(2, 0, 1))
+
+    def _obs(self) -> np.ndarray:
+        return np.concatenate(self._frames, axis=0)
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        image, info = self.env.reset(**kwargs)
+        first = self._frame(image)
+        self._frames.extend([first] * self.layout.n_frames)
+        return self._obs(), info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        total = 0.0
+        for _ in range(self.layout.frame_skip):
+            image, rew, term, trunc, info = self.env.step(action)
+            total += float(rew)
+            if term or trunc:
+                break
+        self._frames.append(self._frame(image))
+        return self._obs(), total, term, trunc, info

@@ -20,7 +20,7 @@ from typing import Annotated, Literal
 import torch
 from pydantic import Field
 
-from difo_cli.methods.base import AdversarialConfig, BCEDiscriminator, StateNormalizer, mlp
+from difo_cli.methods.base import AdversarialConfig, BCEDiscriminator, Normalizer, ObsSpace, input_net
 
 
 class AirlfoConfig(AdversarialConfig):
@@ -31,12 +31,12 @@ class AirlfoConfig(AdversarialConfig):
 
 
 class AirlfoDiscriminator(BCEDiscriminator):
-    def __init__(self, config: AirlfoConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
+    def __init__(self, config: AirlfoConfig, obs: ObsSpace, normalizer: Normalizer) -> None:
         super().__init__()
         self.gamma = config.gamma
         self.normalizer = normalizer
-        self.g = mlp(obs_dim, list(config.hidden), 1)
-        self.h = mlp(obs_dim, list(config.potential_hidden), 1)
+        self.g = input_net(obs, 1, list(config.hidden), 1)
+        self.h = input_net(obs, 1, list(config.potential_hidden), 1)
 
     def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         s, s_next = self.normalizer(obs), self.normalizer(next_obs)

@@ -11,7 +11,8 @@ import torch.nn.functional as F
 from pydantic import BaseModel, ConfigDict, Field
 from torch import nn
 
-from difo_cli.data import ObsPairs
+from difo_cli.data import ObsPairs, ObsSpace
+from difo_cli.diffusion.unet2d import ConvEncoder
 
 
 class TransitionBatch(NamedTuple):
@@ -19,6 +20,18 @@ class TransitionBatch(NamedTuple):
 
     obs: torch.Tensor
     next_obs: torch.Tensor
+
+
+PIXEL_FEATURES = 512  # the conv trunk's output width (official notes §3, CnnRewardNet)
+
+
+def input_net(obs: ObsSpace, n_inputs: int, hidden: list[int], out_dim: int) -> nn.Module:
+    """A network on ``n_inputs`` normalised observations concatenated along dim 1: an MLP for
+    vector states; for pixels the conv trunk, a linear layer to 512, then the MLP."""
+    if not obs.is_pixels:
+        return mlp(obs.joint_shape(n_inputs)[0], hidden, out_dim)
+    c, h, w = obs.joint_shape(n_inputs)
+    return nn.Sequential(ConvEncoder((c, h, w), PIXEL_FEATURES), mlp(PIXEL_FEATURES, hidden, out_dim))
 
 
 class AdversarialConfig(BaseModel):
@@ -148,3 +161,25 @@ class StateNormalizer(nn.Module):
 
     def inverse(self, z: torch.Tensor) -> torch.Tensor:
         return z * self.half_range + self.center
+
+
+class PixelNormalizer(nn.Module):
+    """uint8 pixels [0, 255] → [−1, 1], the range the noise schedule assumes; the same for every
+    task (an expert range per pixel would blow up pixels the expert never changes)."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x.float() / 127.5 - 1.0
+
+    def inverse(self, z: torch.Tensor) -> torch.Tensor:
+        return ((z + 1.0) * 127.5).round().clamp(0, 255).to(torch.uint8)
+
+
+Normalizer = StateNormalizer | PixelNormalizer
+
+
+def make_normalizer(obs: ObsSpace, pairs: ObsPairs | None) -> Normalizer:
+    """The expert-range map for vector states (from ``pairs``; unset, to load weights into,
+    when None), the fixed pixel map for images."""
+    if obs.is_pixels:
+        return PixelNormalizer()
+    return StateNormalizer(obs.shape) if pairs is None else StateNormalizer.from_pairs(pairs)

@@ -102,7 +102,7 @@ class BCTrainer:
         self.agent = build_agent(recipe.rl, self.venv, seed, device)
         obs = np.concatenate([t.obs[:-1] for t in demos.trajectories])
         acts = np.concatenate([t.acts for t in demos.trajectories if t.acts is not None])
-        self.obs = torch.as_tensor(obs, dtype=torch.float32, device=device)
+        self.obs = torch.as_tensor(obs, device=device)  # pixels stay uint8
         self.acts = torch.as_tensor(acts.reshape(len(acts), -1), dtype=torch.float32, device=device)
         self.generator = torch.Generator().manual_seed(seed)
         self.fitter = BCFitter(self.agent.policy, self.config.lr, self.config.ent_weight,  # type: ignore[arg-type]

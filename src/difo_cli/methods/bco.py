@@ -30,7 +30,7 @@ import torch.nn.functional as F
 from pydantic import BaseModel, ConfigDict, Field
 from torch import nn
 
-from difo_cli.methods.base import StateNormalizer, mlp
+from difo_cli.methods.base import Normalizer, ObsSpace, input_net, make_normalizer
 from difo_cli.methods.bc import BCFitter
 from difo_cli.methods.recording import ProgressFn, Recorder, mean_or_nan
 from difo_cli.rl.agents import build_agent, make_vec_env
@@ -65,30 +65,32 @@ class BCOConfig(BaseModel):
 
 
 class InverseDynamics(nn.Module):
-    """I(s, s') → a on expert-range-normalised states."""
+    """I(s, s') → a on expert-range-normalised states (on pixels: s and s' stacked as channels
+    into the conv trunk, the authors' image variant)."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: list[int], normalizer: StateNormalizer) -> None:
+    def __init__(self, obs: ObsSpace, act_dim: int, hidden: list[int], normalizer: Normalizer) -> None:
         super().__init__()
         self.normalizer = normalizer
-        self.net = mlp(2 * obs_dim, hidden, act_dim)
+        self.net = input_net(obs, 2, hidden, act_dim)
 
     def forward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
-        return self.net(torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=-1))
+        return self.net(torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=1))
 
 
 class AgentTransitionBuffer:
-    """The agent's own (s, a, s') in a ring of ``capacity`` rows, on ``device``."""
+    """The agent's own (s, a, s') in a ring of ``capacity`` rows, on ``device``; pixels stay uint8."""
 
-    def __init__(self, capacity: int, obs_dim: int, act_dim: int, device: str) -> None:
-        self.obs = torch.zeros(capacity, obs_dim, device=device)
+    def __init__(self, capacity: int, obs: ObsSpace, act_dim: int, device: str) -> None:
+        obs_dtype = torch.uint8 if obs.is_pixels else torch.float32
+        self.obs = torch.zeros(capacity, *obs.shape, dtype=obs_dtype, device=device)
         self.acts = torch.zeros(capacity, act_dim, device=device)
-        self.next_obs = torch.zeros(capacity, obs_dim, device=device)
+        self.next_obs = torch.zeros(capacity, *obs.shape, dtype=obs_dtype, device=device)
         self.capacity, self.pos, self.full = capacity, 0, False
 
     def add(self, obs: np.ndarray, acts: np.ndarray, next_obs: np.ndarray) -> None:
         idx = (self.pos + torch.arange(len(obs))) % self.capacity
         for store, rows in ((self.obs, obs), (self.acts, acts), (self.next_obs, next_obs)):
-            store[idx.to(store.device)] = torch.as_tensor(rows, dtype=torch.float32, device=store.device)
+            store[idx.to(store.device)] = torch.as_tensor(rows, dtype=store.dtype, device=store.device)
         self.full = self.full or self.pos + len(obs) >= self.capacity
         self.pos = (self.pos + len(obs)) % self.capacity
 
@@ -132,14 +134,14 @@ class BCOTrainer:
         pairs = demos.obs_pairs()
         self.expert_obs = torch.as_tensor(pairs.obs, device=device)
         self.expert_next_obs = torch.as_tensor(pairs.next_obs, device=device)
-        obs_dim = int(np.prod(demos.obs_shape))
+        obs = task.obs_space
         act_dim = int(np.prod(self.venv.action_space.shape or (1,)))
-        self.inverse = InverseDynamics(obs_dim, act_dim, list(self.config.inverse_hidden),
-                                       StateNormalizer.from_pairs(pairs)).to(device)
+        self.inverse = InverseDynamics(obs, act_dim, list(self.config.inverse_hidden),
+                                       make_normalizer(obs, pairs)).to(device)
         self.inverse_optimizer = torch.optim.Adam(self.inverse.parameters(), lr=self.config.inverse_lr,
                                                   fused=True)
         self.buffer = AgentTransitionBuffer(min(self.config.buffer_size, self.total_steps + recipe.rl.n_envs),
-                                            obs_dim, act_dim, device)
+                                            obs, act_dim, device)
         self.fitter = BCFitter(self.agent.policy, self.config.lr, self.config.ent_weight,  # type: ignore[arg-type]
                                self.config.l2_weight)
         self.generator = torch.Generator().manual_seed(seed)
@@ -156,7 +158,7 @@ class BCOTrainer:
         for _ in range(n_steps_per_env):
             acts, _ = self.agent.policy.predict(self._obs, deterministic=False)  # type: ignore[arg-type]
             new_obs, _, dones, infos = self.venv.step(acts)
-            next_obs = np.array(new_obs, np.float32, copy=True)
+            next_obs = np.array(new_obs, copy=True)
             for i in np.flatnonzero(dones):
                 next_obs[i] = infos[i]["terminal_observation"]
                 self.episode_returns.append(float(infos[i]["episode"]["r"]))

@@ -25,6 +25,10 @@ Choices, with reasons:
   ``mse_on_agent: true`` adds the mean of L^A over agent rows (the appendix ablation).
 - One logit scale λ_σ serves training and reward (the authors' reward path hard-codes 10).
 - Inputs are normalised by a frozen expert-range map (see ``StateNormalizer``).
+- On pixels (official notes §1.8) the newest frame of s' is denoised by a 2D U-Net
+  (``diffusion/unet2d.py``) whose every block gets label_table(c) + CNN(s); ``condition_crop``
+  is the authors' random-crop augmentation of s, centred at reward time unless
+  ``crop_at_reward``.
 """
 
 from __future__ import annotations
@@ -33,14 +37,17 @@ from typing import Annotated, Literal
 
 import torch
 import torch.nn.functional as F
-from pydantic import Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+from torch import nn
 
 from difo_cli.diffusion.mlp_unet import ConditionalMLPUNet
 from difo_cli.diffusion.schedule import NoiseSchedule
+from difo_cli.diffusion.unet2d import ConditionalUNet2D
 from difo_cli.methods.base import (
     AdversarialConfig,
     Discriminator,
-    StateNormalizer,
+    Normalizer,
+    ObsSpace,
     TransitionBatch,
     bce_expert_vs_agent,
 )
@@ -54,16 +61,68 @@ def check_reward_t_range(t_range: tuple[int, int], n_timesteps: int) -> None:
         raise ValueError(f"method.reward_t_range {t_range} must lie in [0, {n_timesteps}]")
 
 
+def tile(x: torch.Tensor, n: int) -> torch.Tensor:
+    """``n`` copies of the batch one after another: (B, …) → (n·B, …)."""
+    return x.repeat(n, *([1] * (x.dim() - 1)))
+
+
 def denoising_loss(
-    denoiser: ConditionalMLPUNet, schedule: NoiseSchedule, x0: torch.Tensor, cond: torch.Tensor | None,
+    denoiser: nn.Module, schedule: NoiseSchedule, x0: torch.Tensor, cond: torch.Tensor | None,
     labels: torch.Tensor, t: torch.Tensor, noise: torch.Tensor,
 ) -> torch.Tensor:
-    """Per-row single-step loss mean_d (ε − ε_φ(x_t, t | cond, label))², shape (B,)."""
+    """Per-row single-step loss, the mean over features (or pixels) of (ε − ε_φ(x_t, t | cond,
+    label))², shape (B,)."""
     eps_hat = denoiser(schedule.add_noise(x0, noise, t), t, labels, cond)
-    return (eps_hat - noise).pow(2).mean(dim=-1)
+    return (eps_hat - noise).pow(2).flatten(1).mean(dim=1)
 
 
-class DifoConfig(AdversarialConfig):
+def next_state_given_state(
+    obs_space: ObsSpace, normalizer: Normalizer, obs: torch.Tensor, next_obs: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """(x0, condition) of the conditional model: s' (its newest frame, on pixels) given s."""
+    return obs_space.newest_frame(normalizer(next_obs)), normalizer(obs)
+
+
+class PixelDenoiserConfig(BaseModel):
+    """The 2D U-Net of pixel tasks (official notes §1.8, the authors' small net); vector tasks
+    ignore these."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    unet_channels: list[Annotated[int, Field(gt=0)]] = Field(default=[4, 8, 16], min_length=2)
+    unet_groups: Annotated[int, Field(gt=0)] = 4
+    unet_layers_per_block: Annotated[int, Field(gt=0)] = 2
+    condition_dim: Annotated[int, Field(gt=0)] = Field(
+        default=16, description="Width of the CNN encoding of s (the authors' encoder_hid_dim)."
+    )
+    condition_crop: Annotated[int, Field(ge=0)] = Field(
+        default=0, description="Pixels randomly cropped off s in training (the authors use 10)."
+    )
+    crop_at_reward: bool = Field(default=False, description="Random crops at reward time too.")
+
+    @model_validator(mode="after")
+    def _groups_divide_channels(self) -> PixelDenoiserConfig:
+        if any(c % self.unet_groups for c in self.unet_channels):
+            raise ValueError(f"unet_groups {self.unet_groups} must divide every unet_channels entry "
+                             f"{self.unet_channels}")
+        return self
+
+
+def build_denoiser(
+    config: PixelDenoiserConfig, emb_dim: int, units: list[int], x_shape: tuple[int, ...],
+    cond_shape: tuple[int, ...] | None,
+) -> nn.Module:
+    """The MLP U-Net for vectors (``emb_dim``, ``units``), the 2D U-Net for images."""
+    if len(x_shape) == 1:
+        return ConditionalMLPUNet(x_dim=x_shape[0], cond_dim=0 if cond_shape is None else cond_shape[0],
+                                  emb_dim=emb_dim, units=tuple(units))
+    return ConditionalUNet2D(
+        x_shape, cond_shape, tuple(config.unet_channels), config.unet_groups,  # type: ignore[arg-type]
+        config.unet_layers_per_block, config.condition_dim, config.condition_crop, config.crop_at_reward,
+    )
+
+
+class DifoConfig(AdversarialConfig, PixelDenoiserConfig):
     name: Literal["difo"] = "difo"
     bce_weight: Annotated[float, Field(ge=0)] = 0.1
     mse_weight: Annotated[float, Field(ge=0)] = 1.0
@@ -80,25 +139,24 @@ class DifoConfig(AdversarialConfig):
 
 
 class DifoDiscriminator(Discriminator):
-    def __init__(
-        self, config: DifoConfig, obs_dim: int, normalizer: StateNormalizer,
-        x_dim: int | None = None, cond_dim: int | None = None,
-    ) -> None:
+    def __init__(self, config: DifoConfig, obs: ObsSpace, normalizer: Normalizer) -> None:
         super().__init__()
         check_reward_t_range(config.reward_t_range, config.n_timesteps)
         self.config = config
+        self.obs_space = obs
         self.normalizer = normalizer
         self.schedule = NoiseSchedule(config.n_timesteps)
-        self.denoiser = ConditionalMLPUNet(
-            x_dim=obs_dim if x_dim is None else x_dim, cond_dim=obs_dim if cond_dim is None else cond_dim,
-            emb_dim=config.emb_dim, units=tuple(config.units),
-        )
+        self.denoiser = build_denoiser(config, config.emb_dim, config.units, *self.diffusion_shapes(obs))
+
+    def diffusion_shapes(self, obs: ObsSpace) -> tuple[tuple[int, ...], tuple[int, ...] | None]:
+        """Shapes of what is denoised and of its condition."""
+        return obs.newest_frame_shape, obs.shape
 
     def diffusion_inputs(
         self, obs: torch.Tensor, next_obs: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
         """What is denoised (x0) and what conditions it: s' given s."""
-        return self.normalizer(next_obs), self.normalizer(obs)
+        return next_state_given_state(self.obs_space, self.normalizer, obs, next_obs)
 
     def denoising_losses(
         self, obs: torch.Tensor, next_obs: torch.Tensor, t_low: int, t_high: int
@@ -108,20 +166,20 @@ class DifoDiscriminator(Discriminator):
         b = len(x0)
         if self.config.paired_noise:
             t = self.schedule.sample_timesteps(b, t_low, t_high, x0.device).repeat(2)
-            noise = torch.randn_like(x0).repeat(2, 1)
+            noise = tile(torch.randn_like(x0), 2)
         else:
             t = self.schedule.sample_timesteps(2 * b, t_low, t_high, x0.device)
             noise = torch.randn(2 * b, *x0.shape[1:], device=x0.device)
         labels = torch.cat([torch.full((b,), AGENT), torch.full((b,), EXPERT)]).to(x0.device)
-        losses = denoising_loss(self.denoiser, self.schedule, x0.repeat(2, 1),
-                                None if s is None else s.repeat(2, 1), labels, t, noise)
+        losses = denoising_loss(self.denoiser, self.schedule, tile(x0, 2),
+                                None if s is None else tile(s, 2), labels, t, noise)
         return losses[:b], losses[b:]
 
     def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         """λ_σ·(L^A − L^E) with reward-time timesteps, averaged over ``n_reward_samples``."""
         n = self.config.n_reward_samples
         loss_agent, loss_expert = self.denoising_losses(
-            obs.repeat(n, 1), next_obs.repeat(n, 1), *self.config.reward_t_range
+            tile(obs, n), tile(next_obs, n), *self.config.reward_t_range
         )
         logits = self.config.logit_scale * (loss_agent - loss_expert)
         return logits.view(n, len(obs)).mean(dim=0)

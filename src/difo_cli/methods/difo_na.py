@@ -25,13 +25,20 @@ from typing import Annotated, Literal
 import torch
 from pydantic import Field
 
-from difo_cli.diffusion.mlp_unet import ConditionalMLPUNet
 from difo_cli.diffusion.schedule import NoiseSchedule
-from difo_cli.methods.base import AdversarialConfig, FrozenReward, StateNormalizer, TransitionBatch
-from difo_cli.methods.difo import EXPERT, check_reward_t_range, denoising_loss
+from difo_cli.methods.base import AdversarialConfig, FrozenReward, Normalizer, ObsSpace, TransitionBatch
+from difo_cli.methods.difo import (
+    EXPERT,
+    PixelDenoiserConfig,
+    build_denoiser,
+    check_reward_t_range,
+    denoising_loss,
+    next_state_given_state,
+    tile,
+)
 
 
-class DifoNaConfig(AdversarialConfig):
+class DifoNaConfig(AdversarialConfig, PixelDenoiserConfig):
     name: Literal["difo-na"] = "difo-na"
     disc_lr: Annotated[float, Field(gt=0)] = Field(default=1e-3, description="Pre-training lr.")
     n_disc_updates_per_round: Literal[0] = Field(
@@ -47,20 +54,21 @@ class DifoNaConfig(AdversarialConfig):
 
 
 class DifoNaReward(FrozenReward):
-    def __init__(self, config: DifoNaConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
+    def __init__(self, config: DifoNaConfig, obs: ObsSpace, normalizer: Normalizer) -> None:
         super().__init__()
         check_reward_t_range(config.reward_t_range, config.n_timesteps)
         self.config = config
         self.n_pretrain_steps, self.normalize_reward = config.pretrain_steps, config.normalize_reward
         self.normalizer = normalizer
         self.schedule = NoiseSchedule(config.n_timesteps)
-        self.denoiser = ConditionalMLPUNet(x_dim=obs_dim, cond_dim=obs_dim, emb_dim=config.emb_dim,
-                                           units=tuple(config.units))
+        self.obs_space = obs
+        self.denoiser = build_denoiser(config, config.emb_dim, config.units, obs.newest_frame_shape,
+                                       obs.shape)
 
     def expert_label_loss(self, obs: torch.Tensor, next_obs: torch.Tensor, t_low: int,
                           t_high: int) -> torch.Tensor:
         """Per-transition L^E, shape (B,)."""
-        x0, cond = self.normalizer(next_obs), self.normalizer(obs)
+        x0, cond = next_state_given_state(self.obs_space, self.normalizer, obs, next_obs)
         t = self.schedule.sample_timesteps(len(x0), t_low, t_high, x0.device)
         labels = torch.full((len(x0),), EXPERT, device=x0.device)
         return denoising_loss(self.denoiser, self.schedule, x0, cond, labels, t, torch.randn_like(x0))
@@ -72,7 +80,7 @@ class DifoNaReward(FrozenReward):
     def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         """−L^E at reward-time timesteps, averaged over ``n_reward_samples``."""
         n = self.config.n_reward_samples
-        losses = self.expert_label_loss(obs.repeat(n, 1), next_obs.repeat(n, 1), *self.config.reward_t_range)
+        losses = self.expert_label_loss(tile(obs, n), tile(next_obs, n), *self.config.reward_t_range)
         return -losses.view(n, len(obs)).mean(dim=0)
 
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:

@@ -18,7 +18,7 @@ from typing import Annotated, Literal
 import torch
 from pydantic import Field
 
-from difo_cli.methods.base import StateNormalizer
+from difo_cli.methods.base import ObsSpace
 from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 
 
@@ -30,11 +30,11 @@ class DifoUncondConfig(DifoConfig):
 
 
 class DifoUncondDiscriminator(DifoDiscriminator):
-    def __init__(self, config: DifoUncondConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
-        super().__init__(config, obs_dim, normalizer, x_dim=2 * obs_dim, cond_dim=0)
+    def diffusion_shapes(self, obs: ObsSpace) -> tuple[tuple[int, ...], tuple[int, ...] | None]:
+        return obs.joint_shape(2), None
 
     def diffusion_inputs(
         self, obs: torch.Tensor, next_obs: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
         """The joint (s, s') is denoised; nothing conditions it but the label."""
-        return torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=-1), None
+        return torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=1), None

@@ -8,7 +8,8 @@ cross-entropy (expert = 1, agent = 0), and the policy's reward is the GAIL rewar
 Following the DIFO paper's baseline (official notes §3.1): 5 hidden layers of 128 ReLU units,
 Adam lr 1e-4, 64 expert + 64 agent transitions per step, no gradient penalty. Inputs go through
 the same frozen expert-range normaliser as DIFO's (the authors' RunningNorm keeps updating
-from agent batches), so the two methods differ only in the discriminator.
+from agent batches), so the two methods differ only in the discriminator. On pixels s and s' are
+stacked as channels into the conv trunk (official notes §3, CnnRewardNet).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import torch
 import torch.nn.functional as F
 from pydantic import Field
 
-from difo_cli.methods.base import AdversarialConfig, BCEDiscriminator, StateNormalizer, mlp
+from difo_cli.methods.base import AdversarialConfig, BCEDiscriminator, Normalizer, ObsSpace, input_net
 
 
 class GaifoConfig(AdversarialConfig):
@@ -28,13 +29,13 @@ class GaifoConfig(AdversarialConfig):
 
 
 class GaifoDiscriminator(BCEDiscriminator):
-    def __init__(self, config: GaifoConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
+    def __init__(self, config: GaifoConfig, obs: ObsSpace, normalizer: Normalizer) -> None:
         super().__init__()
         self.normalizer = normalizer
-        self.net = mlp(2 * obs_dim, list(config.hidden), 1)
+        self.net = input_net(obs, 2, list(config.hidden), 1)
 
     def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
-        x = torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=-1)
+        x = torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=1)
         return self.net(x).squeeze(-1)
 
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:

@@ -9,7 +9,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field
 
 from difo_cli.methods import airlfo, bc, bco, difo, difo_na, difo_uncond, gaifo, waifo
-from difo_cli.methods.base import Discriminator, StateNormalizer
+from difo_cli.methods.base import Discriminator, Normalizer, ObsSpace
 
 MethodConfig = Annotated[
     difo.DifoConfig | difo_na.DifoNaConfig | difo_uncond.DifoUncondConfig | gaifo.GaifoConfig
@@ -23,17 +23,17 @@ class MethodInfo:
     name: str
     config_cls: type[Any]
     description: str
-    discriminator_cls: Callable[[Any, int, StateNormalizer], Discriminator] | None
+    discriminator_cls: Callable[[Any, ObsSpace, Normalizer], Discriminator] | None
     trainer: Literal["adversarial", "bco", "bc"] = "adversarial"
     uses_expert_actions: bool = False
 
-    def build(self, config: Any, obs_shape: tuple[int, ...], normalizer: StateNormalizer) -> Discriminator:
-        """The method's discriminator for states of ``obs_shape``, normalised by ``normalizer``."""
+    def build(self, config: Any, obs: ObsSpace, normalizer: Normalizer) -> Discriminator:
+        """The method's discriminator for observations ``obs``, normalised by ``normalizer``."""
         if self.discriminator_cls is None:
             raise ValueError(f"{self.name} has no discriminator")
-        if len(obs_shape) != 1:
-            raise ValueError(f"{self.name}'s networks need vector states, got shape {obs_shape}")
-        return self.discriminator_cls(config, obs_shape[0], normalizer)
+        if len(obs.shape) not in (1, 3):
+            raise ValueError(f"{self.name}'s networks take vectors or (C, H, W) images, got {obs.shape}")
+        return self.discriminator_cls(config, obs, normalizer)
 
 
 METHODS: dict[str, MethodInfo] = {

@@ -21,7 +21,14 @@ from typing import Annotated, Literal
 import torch
 from pydantic import Field
 
-from difo_cli.methods.base import AdversarialConfig, Discriminator, StateNormalizer, TransitionBatch, mlp
+from difo_cli.methods.base import (
+    AdversarialConfig,
+    Discriminator,
+    Normalizer,
+    ObsSpace,
+    TransitionBatch,
+    input_net,
+)
 
 
 class WaifoConfig(AdversarialConfig):
@@ -32,14 +39,14 @@ class WaifoConfig(AdversarialConfig):
 
 
 class WaifoCritic(Discriminator):
-    def __init__(self, config: WaifoConfig, obs_dim: int, normalizer: StateNormalizer) -> None:
+    def __init__(self, config: WaifoConfig, obs: ObsSpace, normalizer: Normalizer) -> None:
         super().__init__()
         self.epsilon = config.epsilon
         self.normalizer = normalizer
-        self.net = mlp(2 * obs_dim, list(config.hidden), 1)
+        self.net = input_net(obs, 2, list(config.hidden), 1)
 
     def features(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
-        return torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=-1)
+        return torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=1)
 
     def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         return self.net(self.features(obs, next_obs)).squeeze(-1)
@@ -50,7 +57,7 @@ class WaifoCritic(Discriminator):
         x_e, x_a = self.features(*expert), self.features(*agent)
         f_e, f_a = self.net(x_e).squeeze(-1), self.net(x_a).squeeze(-1)
         n = min(len(f_e), len(f_a))
-        cost = (x_e[:n] - x_a[:n]).norm(dim=-1)
+        cost = (x_e[:n] - x_a[:n]).flatten(1).norm(dim=1)
         regulariser = torch.relu(f_e[:n] - f_a[:n] - cost).pow(2).mean() / (4 * self.epsilon)
         distance = f_e.mean() - f_a.mean()
         total = -distance + regulariser

@@ -8,6 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor
 from torch import nn
 
@@ -84,14 +85,16 @@ def build_agent(
 
     ``replay_buffer_class`` is SAC's; PPO gets its rewards from the env it is given. A
     supervised policy is hosted by a PPO object that is never asked to learn, for its
-    ``predict`` and its policy class.
+    ``predict`` and its policy class. Image observations get SB3's ``CnnPolicy`` (NatureCNN,
+    pixels / 255, as the paper's CarRacing), with ``net_arch`` after the 512 CNN features.
     """
+    policy = "CnnPolicy" if is_image_space(venv.observation_space) else "MlpPolicy"
     # Fused Adam: one kernel per step instead of one per parameter tensor (CPU and CUDA).
     kwargs: dict[str, Any] = {"net_arch": list(config.net_arch), "optimizer_kwargs": {"fused": True}}
     agent: SAC | PPO
     if isinstance(config, SACConfig):
         agent = SAC(
-            "MlpPolicy", venv, learning_rate=config.lr, buffer_size=config.buffer_size,
+            policy, venv, learning_rate=config.lr, buffer_size=config.buffer_size,
             learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
             gamma=config.gamma, train_freq=(config.train_freq, "step"),
             gradient_steps=config.gradient_steps, ent_coef=config.ent_coef,
@@ -100,11 +103,11 @@ def build_agent(
         )
     elif isinstance(config, SupervisedPolicyConfig):
         kwargs["activation_fn"] = {"tanh": nn.Tanh, "relu": nn.ReLU}[config.activation]
-        agent = PPO("MlpPolicy", venv, n_steps=2, batch_size=2, policy_kwargs=kwargs,
+        agent = PPO(policy, venv, n_steps=2, batch_size=2, policy_kwargs=kwargs,
                     seed=seed, device=device, verbose=0)
     else:
         agent = PPO(
-            "MlpPolicy", venv, learning_rate=config.lr, n_steps=config.n_steps,
+            policy, venv, learning_rate=config.lr, n_steps=config.n_steps,
             batch_size=config.batch_size, n_epochs=config.n_epochs, gamma=config.gamma,
             gae_lambda=config.gae_lambda, clip_range=config.clip_range, ent_coef=config.ent_coef,
             vf_coef=config.vf_coef, max_grad_norm=config.max_grad_norm, policy_kwargs=kwargs,

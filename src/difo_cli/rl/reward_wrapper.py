@@ -18,11 +18,13 @@ from difo_cli.rl.relabel import RewardFn
 
 
 class TransitionHistory:
-    """The last ``capacity`` agent transitions (s, s'), which the discriminator samples from."""
+    """The last ``capacity`` agent transitions (s, s'), which the discriminator samples from;
+    pixels stay uint8 (8192 CarRacing pairs: 134 MB, against 537 MB as float32)."""
 
-    def __init__(self, capacity: int, obs_shape: tuple[int, ...], device: str) -> None:
-        self.obs = np.zeros((capacity, *obs_shape), np.float32)
-        self.next_obs = np.zeros((capacity, *obs_shape), np.float32)
+    def __init__(self, capacity: int, obs_shape: tuple[int, ...], dtype: np.dtype[Any], device: str
+                 ) -> None:
+        self.obs = np.zeros((capacity, *obs_shape), dtype)
+        self.next_obs = np.zeros((capacity, *obs_shape), dtype)
         self.capacity, self.device = capacity, device
         self.pos, self.full = 0, False
 
@@ -50,7 +52,9 @@ class LearnedRewardVecEnv(VecEnvWrapper):
     def __init__(self, venv: VecEnv, reward_fn: RewardFn, capacity: int, device: str) -> None:
         super().__init__(venv)
         self.reward_fn, self.device = reward_fn, device
-        self.history = TransitionHistory(capacity, tuple(venv.observation_space.shape or ()), device)
+        space = venv.observation_space
+        self.dtype = np.dtype(np.uint8 if space.dtype == np.uint8 else np.float32)
+        self.history = TransitionHistory(capacity, tuple(space.shape or ()), self.dtype, device)
         self.last_reward_mean = float("nan")
         self._last_obs: np.ndarray | None = None
 
@@ -63,7 +67,7 @@ class LearnedRewardVecEnv(VecEnvWrapper):
         obs, _env_rewards, dones, infos = self.venv.step_wait()
         if self._last_obs is None:
             raise RuntimeError("step() before reset()")
-        next_obs = np.array(obs, np.float32, copy=True)
+        next_obs = np.array(obs, self.dtype, copy=True)
         for i in np.flatnonzero(dones):
             next_obs[i] = infos[i]["terminal_observation"]
         rewards = self.reward_fn(torch.as_tensor(self._last_obs, device=self.device),

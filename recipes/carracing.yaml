@@ -1,0 +1,1 @@
+carracing/difo.yaml

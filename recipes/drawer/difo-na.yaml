@@ -1,0 +1,46 @@
+# DIFO-NA on Meta-World CloseDrawer (pixels).
+# DIFO-NA with the authors' large 2D U-Net for CarRacing (official notes §1.8): channels
+# (16, 16, 32, 32), state encoding 64; 100k expert-only pre-training steps, lr 1e-3, batch 64, reward
+# −L_E normalised by VecNormalize (§3.6).
+# Backend (official notes §5.4, ppo_il_car; the authors' Meta-World config is the same): one PPO
+# rollout of 8 envs × 1024 steps (8192 transitions) per round, 10 epochs of minibatch 128, lr 1e-4;
+# the discriminator takes 64 steps per round from those 8192 transitions. SB3 CnnPolicy
+# (NatureCNN, 512 features, no hidden layers after them: SB3's default for images), pixels uint8.
+# 1M env steps (the sources give no budget for this task; our choice).
+format_version: 1
+name: drawer-difo-na
+task: drawer
+demos: {dataset: difo/drawer/expert.npz, n_trajectories: 1}
+method:
+  name: difo-na
+  pretrain_steps: 100000
+  disc_lr: 1.0e-3
+  batch_size: 64
+  normalize_reward: true
+  n_timesteps: 1000
+  reward_t_range: [250, 750]
+  n_reward_samples: 1
+  unet_channels: [16, 16, 32, 32]
+  unet_groups: 4
+  condition_dim: 64
+  condition_crop: 10
+rl:
+  algo: ppo
+  lr: 1.0e-4
+  n_envs: 8
+  n_steps: 1024
+  batch_size: 128
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.6
+  net_arch: []
+  disc_buffer_size: 8192
+budget: {env_steps: 1000000}
+eval: {every: 81920, episodes: 20}
+log_every: 8192
+seeds: [0, 1, 2, 3, 4]
+device: auto

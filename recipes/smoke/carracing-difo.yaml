@@ -1,0 +1,15 @@
+# Tiny DIFO run on carracing for tests: real pixel env and shipped demos, one PPO round of
+# 2 envs × 32 steps, then a one-episode evaluation.
+format_version: 1
+name: smoke-carracing-difo
+task: carracing
+demos: {dataset: difo/carracing/expert.npz, n_trajectories: 1}
+method: {name: difo, unet_channels: [4, 8], unet_layers_per_block: 1, condition_dim: 16, condition_crop: 10,
+         batch_size: 16, n_disc_updates_per_round: 2}
+rl: {algo: ppo, n_envs: 2, n_steps: 32, batch_size: 32, n_epochs: 1, net_arch: [], disc_buffer_size: 64}
+budget: {env_steps: 64}
+eval: {every: 64, episodes: 1}
+log_every: 64
+seeds: [0]
+device: cpu
+torch_threads: 1

@@ -1,0 +1,106 @@
+"""Pixel networks: the Nature-DQN conv trunk and the conditional 2D U-Net denoiser.
+
+The denoiser is diffusers' ``UNet2DModel`` built from a config (the paper used diffusers; no
+weights are downloaded). Its class-embedding slot, in ``identity`` mode, takes any vector the
+width of the time embedding and adds it to the time embedding, which every ResNet block
+receives. difo puts label_table(c) + encoder(s) there, so the label and the state condition
+every block, as in the authors' ``UNet2DConditionRewardNet`` (official notes §1.8), without
+its unused cross-attention projection. The mid block has no attention (the authors' has none
+either; at 16×16 it would only cost time). The model runs in channels-last memory format:
+its convolutions have 4–16 channels, and oneDNN ran a training step 1.5× faster that way on
+this CPU (5.3 s against 3.5 s for 256 rows, one thread).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+
+def nature_conv(in_channels: int) -> nn.Sequential:
+    """Convs 32/64/64 with kernels 8/4/3 and strides 4/2/1, ReLU, flattened (official notes §3)."""
+    return nn.Sequential(
+        nn.Conv2d(in_channels, 32, 8, stride=4), nn.ReLU(),
+        nn.Conv2d(32, 64, 4, stride=2), nn.ReLU(),
+        nn.Conv2d(64, 64, 3, stride=1), nn.ReLU(), nn.Flatten(),
+    )
+
+
+class ConvEncoder(nn.Module):
+    """(B, C, H, W) floats → (B, out_dim): the conv trunk, then one linear layer."""
+
+    def __init__(self, in_shape: tuple[int, int, int], out_dim: int) -> None:
+        super().__init__()
+        self.conv = nature_conv(in_shape[0])
+        with torch.no_grad():
+            n_flat = self.conv(torch.zeros(1, *in_shape)).shape[1]
+        self.linear = nn.Linear(n_flat, out_dim)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.linear(self.conv(x))
+
+
+def random_crop(x: torch.Tensor, margin: int) -> torch.Tensor:
+    """Each image of (B, C, H, W) cropped to (H − margin, W − margin) at its own random offset."""
+    b, c, h, w = x.shape
+    dy = torch.randint(0, margin + 1, (b,), device=x.device)
+    dx = torch.randint(0, margin + 1, (b,), device=x.device)
+    rows = dy[:, None] + torch.arange(h - margin, device=x.device)
+    cols = dx[:, None] + torch.arange(w - margin, device=x.device)
+    batch = torch.arange(b, device=x.device)[:, None, None, None]
+    channel = torch.arange(c, device=x.device)[None, :, None, None]
+    return x[batch, channel, rows[:, None, :, None], cols[:, None, None, :]]
+
+
+def center_crop(x: torch.Tensor, margin: int) -> torch.Tensor:
+    top = margin // 2
+    return x[..., top : top + x.shape[-2] - margin, top : top + x.shape[-1] - margin]
+
+
+class ConditionalUNet2D(nn.Module):
+    """Predicts the noise in ``x_t`` (B, C_x, H, W) given t (B,), label (B,) and, unless
+    ``cond_shape`` is None, a condition image (B, C_s, H, W).
+
+    ``condition_crop`` > 0 crops that many pixels off the condition: at a random offset per
+    image in training (and at reward time too with ``crop_at_reward``, as the authors do),
+    centred otherwise, so rewards stay deterministic by default.
+    """
+
+    def __init__(
+        self, x_shape: tuple[int, int, int], cond_shape: tuple[int, int, int] | None,
+        block_channels: tuple[int, ...], groups: int, layers_per_block: int, cond_dim: int,
+        condition_crop: int = 0, crop_at_reward: bool = False,
+    ) -> None:
+        super().__init__()
+        from diffusers import UNet2DModel  # 3 s to import: only when a pixel model is built
+
+        emb_dim = 4 * block_channels[0]  # diffusers' time-embedding width
+        n = len(block_channels)
+        self.unet = UNet2DModel(
+            sample_size=x_shape[1], in_channels=x_shape[0], out_channels=x_shape[0],
+            block_out_channels=block_channels, down_block_types=("DownBlock2D",) * n,
+            up_block_types=("UpBlock2D",) * n, layers_per_block=layers_per_block,
+            norm_num_groups=groups, class_embed_type="identity", add_attention=False,
+        )
+        self.label_table = nn.Embedding(2, emb_dim)
+        self.crop, self.crop_at_reward = condition_crop, crop_at_reward
+        self.condition: nn.Module | None = None
+        if cond_shape is not None:
+            c, h, w = cond_shape
+            self.condition = nn.Sequential(
+                ConvEncoder((c, h - condition_crop, w - condition_crop), cond_dim), nn.ReLU(),
+                nn.Linear(cond_dim, emb_dim), nn.LayerNorm(emb_dim),
+            )
+        self.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
+
+    def forward(
+        self, x_t: torch.Tensor, t: torch.Tensor, labels: torch.Tensor, cond: torch.Tensor | None
+    ) -> torch.Tensor:
+        emb = self.label_table(labels)
+        if self.condition is not None and cond is not None:
+            if self.crop:
+                cond = (random_crop(cond, self.crop) if self.training or self.crop_at_reward
+                        else center_crop(cond, self.crop))
+            emb = emb + self.condition(cond.contiguous(memory_format=torch.channels_last))
+        x_t = x_t.contiguous(memory_format=torch.channels_last)
+        return self.unet(x_t, t, class_labels=emb).sample  # type: ignore[operator]

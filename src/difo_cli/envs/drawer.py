@@ -1,0 +1,61 @@
+"""Meta-World drawer-close-v3 as a pixel task (the paper's CloseDrawer, Fig. 3h).
+
+The authors' code has no Meta-World env (official notes §4.1), so this is designed from the
+paper: 64×64 RGB frames from a fixed camera, a new initial hand and drawer pose at every
+reset, drawn from the env's own seeded generator. Rendering is set up for speed: shadows,
+reflections and multisampling off, 151 against 11 frames/s with the defaults
+(expert-sources.md §1). The 39-d state stays available as ``state`` for the scripted expert;
+the agent and the demos see pixels only.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+CAMERA = "corner"  # sees the gripper and the drawer's front; MuJoCo renders it upside down
+
+
+def fast_rendering(model: mujoco.MjModel) -> None:
+    model.vis.quality.shadowsize = 0
+    model.vis.quality.offsamples = 0
+    model.mat_reflectance[:] = 0
+
+
+class DrawerCloseEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
+    """Observations are (size, size, 3) uint8 frames; ``render()`` returns the same frame."""
+
+    def __init__(self, size: int = 64, render_mode: str | None = None) -> None:
+        from metaworld.envs.sawyer_drawer_close_v3 import SawyerDrawerCloseEnvV3
+
+        env = SawyerDrawerCloseEnvV3(render_mode="rgb_array", width=size, height=size, camera_name=CAMERA)
+        env._partially_observable = False  # the state carries the goal, which the expert reads
+        env._freeze_rand_vec = False  # a new initial pose at each reset...
+        env.seeded_rand_vec = True  # ...drawn from the env's seeded generator
+        env._set_task_called = True  # no benchmark task object: the env's own ranges
+        fast_rendering(env.model)
+        super().__init__(env)
+        del render_mode  # always rgb_array: the frames are the observation
+        self.observation_space = gym.spaces.Box(0, 255, (size, size, 3), np.uint8)
+        self.state = np.zeros(39)
+
+    def _image(self) -> np.ndarray:
+        frame = np.asarray(self.env.render())
+        return np.ascontiguousarray(frame[::-1])
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        if seed is not None:
+            self.env.unwrapped.seed(seed)  # type: ignore[attr-defined]  # its reset ignores seed
+        self.state, info = self.env.reset()
+        return self._image(), info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self.state, rew, term, trunc, info = self.env.step(action)
+        return self._image(), float(rew), term, trunc, info
+
+    def render(self) -> np.ndarray:  # type: ignore[override]
+        return self._image()

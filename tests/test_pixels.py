@@ -1,0 +1,140 @@
+"""Pixel tasks: observation layout, experts, the 2D discriminator and one training round each."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from difo_cli import recipes
+from difo_cli.data import ObsSpace, load_demos
+from difo_cli.envs.collect import EXPERTS
+from difo_cli.envs.registry import get_task, make_env
+from difo_cli.experiment import train
+from difo_cli.methods.base import PixelNormalizer, TransitionBatch
+from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
+from difo_cli.methods.registry import METHODS
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "recipes" / "smoke"
+LAYOUTS = {"carracing": (2, 64, 64), "drawer": (3, 64, 64)}
+
+
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    """Small convolutions on 2 cores: a second thread only contends (6× slower measured)."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+@pytest.mark.parametrize("name", sorted(LAYOUTS))
+def test_env_gives_stacked_uint8_frames_channel_first(name: str) -> None:
+    spec = get_task(name)
+    env = make_env(spec)
+    try:
+        assert env.observation_space.shape == LAYOUTS[name] == spec.obs_shape
+        assert env.observation_space.dtype == np.uint8
+        first, _ = env.reset(seed=3)
+        obs, *_ = env.step(env.action_space.sample())
+        assert first.shape == obs.shape == LAYOUTS[name] and obs.dtype == np.uint8
+        assert obs.std() > 0  # a real rendering
+        again, _ = make_env(spec).reset(seed=3)
+        assert np.array_equal(first, again)  # seeded resets are reproducible
+    finally:
+        env.close()
+
+
+def test_carracing_stack_holds_the_previous_frame_oldest_first() -> None:
+    env = make_env(get_task("carracing"))
+    obs, _ = env.reset(seed=0)
+    assert np.array_equal(obs[0], obs[1])  # the reset frame fills the stack
+    for _ in range(30):
+        prev = obs
+        obs, *_ = env.step(np.array([0.0, 1.0, 0.0], np.float32))
+    assert np.array_equal(obs[0], prev[1])
+    env.close()
+
+
+@pytest.mark.parametrize("name", sorted(LAYOUTS))
+def test_shipped_pixel_demos_are_uint8_frames(name: str) -> None:
+    spec = get_task(name)
+    demos = load_demos(spec.dataset_id, ROOT / "datasets", spec.flatten, spec.collect_command)
+    pairs = demos.obs_pairs()
+    assert pairs.obs.dtype == np.uint8 and pairs.obs.shape[1:] == LAYOUTS[name]
+    assert demos.metadata["task"] == name
+    if name == "carracing":
+        assert demos.trajectories[0].rews.sum() >= 900  # type: ignore[union-attr]
+    else:
+        assert len(pairs.obs) == 100 and demos.trajectories[0].success
+
+
+def test_drawer_expert_closes_the_drawer() -> None:
+    spec = get_task("drawer")
+    env = make_env(spec)
+    expert = EXPERTS["drawer"](env, np.random.default_rng(0))
+    successes = []
+    for seed in range(3):
+        obs, _ = env.reset(seed=100 + seed)
+        expert.reset()
+        done = False
+        while not done:
+            obs, _, term, trunc, info = env.step(expert.act(obs))
+            done = term or trunc
+        successes.append(info["is_success"])
+    env.close()
+    assert successes == [True, True, True]
+
+
+def test_pixel_difo_separates_expert_frames_from_random_frames() -> None:
+    """Fixed data: the shipped drawer transitions against uniform-noise frames."""
+    torch.manual_seed(0)
+    spec = get_task("drawer")
+    frames = torch.as_tensor(np.load(ROOT / "datasets" / spec.dataset_id, allow_pickle=False)["obs"][0])
+    s, s_next = frames[:-1], frames[1:]
+    disc = DifoDiscriminator(DifoConfig(unet_channels=[4, 8], unet_layers_per_block=1, condition_crop=4),
+                             ObsSpace(spec.obs_shape, 3), PixelNormalizer())
+    optimizer = torch.optim.Adam(disc.parameters(), lr=1e-3)
+    g = torch.Generator().manual_seed(0)
+
+    def noise(n: int) -> torch.Tensor:
+        return torch.randint(0, 256, (n, *spec.obs_shape), dtype=torch.uint8, generator=g)
+
+    for _ in range(60):
+        idx = torch.randint(0, len(s), (16,), generator=g)
+        loss, _ = disc.loss(TransitionBatch(s[idx], s_next[idx]), TransitionBatch(noise(16), noise(16)))
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+    disc.eval()
+    with torch.no_grad():
+        expert_reward, noise_reward = disc.reward(s, s_next), disc.reward(noise(100), noise(100))
+    assert (expert_reward > noise_reward.median()).float().mean() >= 0.95
+
+
+@pytest.mark.parametrize("name", ["difo", "difo-na", "difo-uncond", "gaifo", "waifo", "airlfo"])
+def test_every_discriminator_scores_pixel_transitions(name: str) -> None:
+    config = recipes.load(ROOT / "recipes" / "drawer" / f"{name}.yaml").method
+    disc = METHODS[name].build(config, get_task("drawer").obs_space, PixelNormalizer())
+    obs = torch.randint(0, 256, (4, 3, 64, 64), dtype=torch.uint8)
+    loss, stats = disc.loss(TransitionBatch(obs, obs), TransitionBatch(obs.flip(0), obs.flip(0)))
+    loss.backward()
+    assert torch.isfinite(loss) and stats
+    grads = [p.grad for p in disc.parameters() if p.requires_grad]
+    assert grads and all(g is not None for g in grads)
+    disc.eval()
+    with torch.no_grad():
+        assert disc.reward(obs, obs).shape == (4,)
+
+
+@pytest.mark.parametrize("recipe", ["drawer-difo", "drawer-gaifo", "carracing-difo", "carracing-gaifo"])
+def test_one_training_round_on_a_pixel_task(recipe: str, tmp_path: Path) -> None:
+    loaded = recipes.load(SMOKE / f"{recipe}.yaml")
+    run, result = train(loaded, 0, tmp_path, ROOT / "datasets", "pytest")
+    assert run.meta()["status"] == "finished"
+    rows = run.metrics()
+    assert rows[-1]["env_steps"] == 64 and "disc/loss" in rows[-1]
+    assert np.isfinite(rows[-1]["train/learned_reward_mean"])
+    assert len(run.evals()) == 1 and np.isfinite(result.return_mean)
+    assert run.checkpoint_file("last", "discriminator.pt").is_file()
