@@ -66,25 +66,35 @@ def test_shipped_pixel_demos_are_uint8_frames(name: str) -> None:
     assert demos.metadata["task"] == name
     if name == "carracing":
         assert demos.trajectories[0].rews.sum() >= 900  # type: ignore[union-attr]
+        assert demos.metadata["kept_rate"] >= 0.9 and demos.metadata["n_attempted"] >= 50
     else:
         assert len(pairs.obs) == 100 and demos.trajectories[0].success
 
 
-def test_drawer_expert_closes_the_drawer() -> None:
-    spec = get_task("drawer")
-    env = make_env(spec)
-    expert = EXPERTS["drawer"](env, np.random.default_rng(0))
-    successes = []
-    for seed in range(3):
-        obs, _ = env.reset(seed=100 + seed)
+def run_expert(name: str, seeds: range) -> list[tuple[float, bool]]:
+    """(return, success at the last step) of the task's expert on fresh env seeds."""
+    env = make_env(get_task(name))
+    expert = EXPERTS[name](env, np.random.default_rng(0))
+    episodes = []
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed)
         expert.reset()
-        done = False
+        done, ret = False, 0.0
         while not done:
-            obs, _, term, trunc, info = env.step(expert.act(obs))
-            done = term or trunc
-        successes.append(info["is_success"])
+            obs, rew, term, trunc, info = env.step(expert.act(obs))
+            ret, done = ret + float(rew), term or trunc
+        episodes.append((ret, bool(info.get("is_success", False))))
     env.close()
-    assert successes == [True, True, True]
+    return episodes
+
+
+def test_drawer_expert_closes_the_drawer() -> None:
+    assert [success for _, success in run_expert("drawer", range(100, 103))] == [True, True, True]
+
+
+def test_carracing_expert_finishes_laps_above_the_kept_return() -> None:
+    returns = [ret for ret, _ in run_expert("carracing", range(100, 102))]
+    assert min(returns) >= get_task("carracing").min_return  # type: ignore[operator]
 
 
 def test_pixel_difo_separates_expert_frames_from_random_frames() -> None:

@@ -122,8 +122,10 @@ def collect(
                           f"dropped {result.n_attempted - len(result.demos.trajectories)} "
                           f"({result.n_attempted - result.n_successful} failed)")
         elif "measured_return" in meta:
+            kept = (f"; {result.n_successful} reached the kept minimum {meta['min_return']:g}"
+                    if "min_return" in meta else "")
             console.print(f"expert return {meta['measured_return']:.1f} ± {meta['measured_return_std']:.1f} "
-                          f"over {result.n_attempted} episodes")
+                          f"over {result.n_attempted} episodes{kept}")
 
 
 def _expert_training_printer() -> Callable[[TrainingProgress], None]:

@@ -179,15 +179,20 @@ def save_npz(demos: DemoSet, path: Path, force: bool = False) -> None:
     arrays: dict[str, np.ndarray] = {}
     lengths = {len(t) for t in demos.trajectories}
     stack = len(lengths) == 1
+    has_rews = all(t.rews is not None for t in demos.trajectories)
     if stack:
         arrays["obs"] = np.stack([t.obs for t in demos.trajectories])
         if demos.has_actions:
             arrays["acts"] = np.stack([t.acts for t in demos.trajectories])  # type: ignore[misc]
+        if has_rews:
+            arrays["rews"] = np.stack([t.rews for t in demos.trajectories])  # type: ignore[misc]
     else:
         for i, t in enumerate(demos.trajectories):
             arrays[f"obs_{i}"] = t.obs
             if t.acts is not None:
                 arrays[f"acts_{i}"] = t.acts
+            if t.rews is not None:
+                arrays[f"rews_{i}"] = t.rews
     arrays["terminal"] = np.array([t.terminal for t in demos.trajectories])
     arrays["success"] = np.array([bool(t.success) for t in demos.trajectories])
     arrays["metadata"] = np.array(json.dumps(dict(demos.metadata, format_version=FORMAT_VERSION)))
@@ -238,19 +243,21 @@ def _load_npz(path: Path, flatten: Flatten) -> DemoSet:
         if "obs" in keys:
             obs_list: Sequence[np.ndarray] = list(z["obs"])
             acts_list = list(z["acts"]) if "acts" in keys else [None] * len(obs_list)
+            rews_list = list(z["rews"]) if "rews" in keys else [None] * len(obs_list)
         else:
             idx = sorted(int(k[4:]) for k in keys if k.startswith("obs_"))
             if not idx:
                 raise DataError(f"{path}: no 'obs' or 'obs_<i>' arrays; see README 'Demo files'")
             obs_list = [z[f"obs_{i}"] for i in idx]
             acts_list = [z[f"acts_{i}"] if f"acts_{i}" in keys else None for i in idx]
+            rews_list = [z[f"rews_{i}"] if f"rews_{i}" in keys else None for i in idx]
         n = len(obs_list)
         terminal = z["terminal"] if "terminal" in keys else np.zeros(n, bool)
         success = z["success"] if "success" in keys else [None] * n
         trajs = tuple(
-            Trajectory(obs=_flat(flatten, o, path), acts=a, terminal=bool(terminal[i]),
+            Trajectory(obs=_flat(flatten, o, path), acts=a, rews=r, terminal=bool(terminal[i]),
                        success=None if success[i] is None else bool(success[i]))
-            for i, (o, a) in enumerate(zip(obs_list, acts_list, strict=True))
+            for i, (o, a, r) in enumerate(zip(obs_list, acts_list, rews_list, strict=True))
         )
     return DemoSet(trajs, meta)
 

@@ -242,10 +242,14 @@ def generate_from_run(
     from difo_cli import generation
     from difo_cli.methods.difo import DifoDiscriminator
 
-    method = run.recipe().method.name
+    recipe = run.recipe()
+    method = recipe.method.name
     if method != "difo":
         raise RunError(f"{run.path}: method '{method}' has no conditional model of "
                        "s' given s; `difo generate` needs a DIFO run")
+    if get_task(recipe.task).pixels:
+        raise RunError(f"{run.path}: `difo generate` samples vector states; task '{recipe.task}' "
+                       "has pixel observations")
     task, demos, model = load_discriminator(run, checkpoint, datasets_root)
     if not isinstance(model, DifoDiscriminator):
         raise TypeError("the difo method must build a DifoDiscriminator")
@@ -298,7 +302,7 @@ def reward_landscape(
     task, demos, model = load_discriminator(run, checkpoint, datasets_root)
     if task.obs_dim != 1:
         raise RunError(f"{run.path}: plot-reward draws 1-D tasks (like sine); task "
-                       f"'{task.name}' has {task.obs_dim}-d states")
+                       f"'{task.name}' has {task.obs_label} observations")
     device = str(next(model.parameters()).device)
     seed_everything(seed)
     pairs = demos.obs_pairs()

@@ -13,6 +13,7 @@ import torch
 from difo_cli.data import DemoSet, Trajectory
 from difo_cli.envs import sine
 from difo_cli.envs.experts.antmaze import ANTMAZE
+from difo_cli.envs.experts.carracing import CarRacingExpert
 from difo_cli.envs.experts.door import DoorExpert
 from difo_cli.envs.experts.drawer import DrawerExpert
 from difo_cli.envs.experts.fetchpush import FetchPushExpert
@@ -32,7 +33,7 @@ from difo_cli.versions import package_versions
 
 MIN_MEASURED_EPISODES = 50
 EXPERTS = {"pointmaze": PointMazeExpert, "fetchpush": FetchPushExpert, "microwave": MicrowaveExpert,
-           "door": DoorExpert, "drawer": DrawerExpert}
+           "door": DoorExpert, "drawer": DrawerExpert, "carracing": CarRacingExpert}
 TRAINED_EXPERTS: dict[str, TrainedExpertSpec] = {"walker": WALKER, "antmaze": ANTMAZE}
 ExpertProgressFn = Callable[[TrainingProgress], None]
 
