@@ -34,12 +34,21 @@ from difo_cli.methods.registry import METHODS
 from difo_cli.rl.agents import build_agent, make_vec_env
 from difo_cli.runs import resolve_device, seed_everything
 
-WHERE = {  # label: (file suffix, function)
-    "discriminator steps": ("methods/adversarial.py", "train_discriminator"),
-    "SAC gradient steps (incl. relabelling)": ("sac/sac.py", "train"),
-    "  of which reward relabelling": ("rl/relabel.py", "_get_samples"),
-    "rollouts (env steps, policy, callback)": ("common/off_policy_algorithm.py", "collect_rollouts"),
-    "final 1-episode evaluation": ("rl/evaluation.py", "evaluate"),
+WHERE = {  # backend: {label: (file suffix, function)}
+    "sac": {
+        "discriminator steps": ("methods/adversarial.py", "train_discriminator"),
+        "SAC gradient steps (incl. relabelling)": ("sac/sac.py", "train"),
+        "  of which reward relabelling": ("rl/relabel.py", "_get_samples"),
+        "rollouts (env steps, policy, callback)": ("common/off_policy_algorithm.py", "collect_rollouts"),
+        "final 1-episode evaluation": ("rl/evaluation.py", "evaluate"),
+    },
+    "ppo": {
+        "discriminator steps": ("methods/adversarial.py", "train_discriminator"),
+        "PPO epochs": ("ppo/ppo.py", "train"),
+        "rollouts (env steps, policy, callback)": ("common/on_policy_algorithm.py", "collect_rollouts"),
+        "  of which learned rewards": ("methods/adversarial.py", "reward"),
+        "final 1-episode evaluation": ("rl/evaluation.py", "evaluate"),
+    },
 }
 
 
@@ -128,10 +137,11 @@ def main() -> None:
     print(f"where DIFO's time goes (profiled run, {total:.1f} s):")
     cum = {label: sum(v[3] for k, v in stats.stats.items()  # type: ignore[attr-defined]
                       if k[0].endswith(suffix) and k[2] == func)
-           for label, (suffix, func) in WHERE.items()}
+           for label, (suffix, func) in WHERE[recipe.rl.algo].items()}
     # SB3 runs the discriminator steps inside collect_rollouts (the end-of-rollout callback).
     cum["  env steps + policy inference"] = (cum["rollouts (env steps, policy, callback)"]
-                                             - cum["discriminator steps"])
+                                             - cum["discriminator steps"]
+                                             - cum.get("  of which learned rewards", 0.0))
     del cum["rollouts (env steps, policy, callback)"]
     for label, seconds in cum.items():
         print(f"  {label:42s} {seconds:7.1f} s  ({seconds / total:5.1%})")

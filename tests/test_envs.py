@@ -21,9 +21,10 @@ def test_task_builds_with_paper_dims(name: str) -> None:
     spec = get_task(name)
     env = make_env(spec)
     obs, _ = env.reset(seed=0)
-    assert obs.shape == (spec.obs_dim,) and obs.dtype == np.float32
-    assert env.observation_space.shape == (spec.obs_dim,)
-    assert env.spec is not None and env.spec.max_episode_steps == spec.horizon
+    assert obs.shape == spec.obs_shape and env.observation_space.shape == spec.obs_shape
+    assert obs.dtype == (np.uint8 if spec.pixels else np.float32)
+    frames_per_step = spec.pixels.frame_skip if spec.pixels else 1
+    assert env.spec is not None and env.spec.max_episode_steps == spec.horizon * frames_per_step
     env.close()
 
 

@@ -10,11 +10,16 @@ the agent and the demos see pixels only.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
+
+# Its observations are renderings: headless EGL unless the user chose a backend (the CLI does
+# the same for every command).
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 CAMERA = "corner"  # sees the gripper and the drawer's front; MuJoCo renders it upside down
 
