@@ -170,9 +170,6 @@ class PixelNormalizer(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return x.float() / 127.5 - 1.0
 
-    def inverse(self, z: torch.Tensor) -> torch.Tensor:
-        return ((z + 1.0) * 127.5).round().clamp(0, 255).to(torch.uint8)
-
 
 Normalizer = StateNormalizer | PixelNormalizer
 

@@ -48,6 +48,7 @@ from difo_cli.methods.base import (
     Discriminator,
     Normalizer,
     ObsSpace,
+    StateNormalizer,
     TransitionBatch,
     bce_expert_vs_agent,
 )
@@ -127,8 +128,9 @@ class DifoConfig(AdversarialConfig, PixelDenoiserConfig):
     bce_weight: Annotated[float, Field(ge=0)] = 0.1
     mse_weight: Annotated[float, Field(ge=0)] = 1.0
     logit_scale: Annotated[float, Field(gt=0)] = 10.0
-    emb_dim: Annotated[int, Field(gt=1)] = 128
-    units: list[Annotated[int, Field(gt=1)]] = Field(default=[256, 256, 256], min_length=2)
+    emb_dim: Annotated[int, Field(gt=1)] = Field(default=128, description="MLP U-Net (vector states).")
+    units: list[Annotated[int, Field(gt=1)]] = Field(default=[256, 256, 256], min_length=2,
+                                                     description="MLP U-Net (vector states).")
     n_timesteps: Annotated[int, Field(gt=1)] = 1000
     reward_t_range: tuple[int, int] = (250, 750)
     n_reward_samples: Annotated[int, Field(ge=1)] = 1
@@ -217,6 +219,8 @@ class DifoDiscriminator(Discriminator):
         Predicted x_0 is clipped to [−1, 1] in normalised units (diffusers' default), i.e. to
         the expert range of every feature.
         """
+        if not isinstance(self.normalizer, StateNormalizer):
+            raise ValueError("sampling s' is implemented for vector states only")
         cond = self.normalizer(obs)
         labels = torch.full((len(obs),), EXPERT, device=obs.device)
         z = self.schedule.sample(lambda x_t, t: self.denoiser(x_t, t, labels, cond),
