@@ -110,6 +110,17 @@ def test_normalizer_maps_expert_range_to_unit_box() -> None:
     assert torch.isfinite(out).all()
 
 
+def test_normalizer_floors_still_features_and_clamps_far_values() -> None:
+    # Feature 0 spans [0, 2] (half-range 1), feature 1 [0, 4] (2), feature 2 barely moves (1e-5).
+    obs = np.array([[0.0, 0.0, 3.0], [2.0, 4.0, 3.00002]], np.float32)
+    norm = StateNormalizer.from_pairs(ObsPairs(obs, obs, np.zeros(2, bool)))
+    # The still feature's half-range is 0.1 × the median half-range (1), not 1e-5.
+    torch.testing.assert_close(norm.half_range[2], torch.tensor(0.1))
+    out = norm(torch.tensor([[1.0, 2.0, 3.05], [100.0, -100.0, 1000.0]]))
+    torch.testing.assert_close(out[0], torch.tensor([0.0, 0.0, 0.4999]), atol=1e-3, rtol=0)
+    torch.testing.assert_close(out[1], torch.tensor([5.0, -5.0, 5.0]))  # clamped to ±5
+
+
 def test_difo_uncond_denoises_the_joint_transition_without_a_state_condition() -> None:
     from difo_cli.methods.difo_uncond import DifoUncondConfig, DifoUncondDiscriminator
 
@@ -122,4 +133,7 @@ def test_difo_uncond_denoises_the_joint_transition_without_a_state_condition() -
     torch.manual_seed(0)
     la, le = d.denoising_losses(obs, nxt, 250, 750)
     torch.manual_seed(0)
-    torch.testing.assert_close(d.reward(obs, nxt), F.softplus(la - le))
+    # Trained with scale 1, rewarded with 10 (the paper's table: logit scale 1, λσ 10).
+    torch.testing.assert_close(d.reward(obs, nxt), F.softplus(10 * (la - le)))
+    torch.manual_seed(0)
+    torch.testing.assert_close(d.logits_expert_is_high(obs, nxt), 10 * (la - le))

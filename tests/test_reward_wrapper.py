@@ -12,8 +12,9 @@ def test_terminal_observation_is_the_next_state_at_episode_ends() -> None:
     # Sine episodes end after every step, so every s' must come from terminal_observation.
     seen: list[tuple[torch.Tensor, torch.Tensor]] = []
 
-    def reward(obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+    def reward(obs: torch.Tensor, next_obs: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
         seen.append((obs.clone(), next_obs.clone()))
+        assert terminals.tolist() == [1.0, 1.0, 1.0]  # Sine terminates (no time limit)
         return next_obs[:, 0] - obs[:, 0]
 
     venv = LearnedRewardVecEnv(make_vec_env(get_task("sine"), 3, 0), reward, capacity=10, device="cpu")
@@ -26,8 +27,9 @@ def test_terminal_observation_is_the_next_state_at_episode_ends() -> None:
     np.testing.assert_allclose(terminal, np.clip(first + 0.2, 0, 1), atol=1e-6)
     np.testing.assert_allclose(rewards, (terminal - first)[:, 0], atol=1e-6)  # not second − first
     assert not np.allclose(second, terminal)
-    obs, nxt = venv.history.sample_obs_pairs(50)
+    obs, nxt, terminals = venv.history.sample_obs_pairs(50)
     assert venv.history.size() == 3 and torch.all(obs <= 1) and torch.all(nxt <= 1)
+    assert torch.all(terminals == 1)
     venv.step_async(actions)
     venv.step_wait()
     np.testing.assert_allclose(seen[1][0].numpy(), second)  # the next step starts from the reset obs
@@ -38,5 +40,6 @@ def test_history_keeps_only_the_latest_transitions() -> None:
     from difo_cli.rl.reward_wrapper import TransitionHistory
 
     h = TransitionHistory(4, (1,), np.dtype(np.float32), "cpu")
-    h.add(np.arange(6, dtype=np.float32)[:, None], np.arange(6, dtype=np.float32)[:, None] + 10)
+    h.add(np.arange(6, dtype=np.float32)[:, None], np.arange(6, dtype=np.float32)[:, None] + 10,
+          np.zeros(6, np.float32))
     assert h.size() == 4 and sorted(h.obs[:, 0].tolist()) == [2, 3, 4, 5]

@@ -154,8 +154,11 @@ def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) ->
     venv = make_vec_env(task_of(recipe), n_envs, seed)
     rl = recipe.rl  # evaluation never fills SAC's replay buffer: do not allocate it
     rl = rl.model_copy(update={"buffer_size": 1}) if isinstance(rl, SACConfig) else rl
+    state = torch.load(weights, map_location=device, weights_only=True)
+    if rl.normalize_obs and not any(k.endswith("running_mean") for k in state):
+        rl = rl.model_copy(update={"normalize_obs": False})  # a run from before policies normalised
     agent = build_agent(rl, venv, seed, device)
-    agent.policy.load_state_dict(torch.load(weights, map_location=device, weights_only=True))
+    agent.policy.load_state_dict(state)
     return agent
 
 
@@ -177,7 +180,12 @@ def record_run_videos(run: RunDir, checkpoint: str, n_episodes: int, determinist
 def evaluate_run(
     run: RunDir, episodes: int, checkpoint: str, deterministic: bool, seed: int
 ) -> EvalResult:
-    """Rebuild the run's policy from a checkpoint and evaluate it on ``episodes`` episodes."""
+    """Rebuild the run's policy from a checkpoint and evaluate it on ``episodes`` episodes.
+
+    ``checkpoint`` ``last`` is the end of training; ``best`` was chosen during training by the
+    ground-truth evaluation metric (an oracle's choice). ``deterministic=False`` samples actions
+    from the policy as training episodes do (the paper's curves); the agent is built with
+    ``seed``, so stochastic evaluations repeat too."""
     agent = load_policy(run, checkpoint, min(episodes, 10), seed)
     venv = agent.get_env()
     if venv is None:

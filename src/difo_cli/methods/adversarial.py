@@ -27,10 +27,10 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec
 from difo_cli.methods.base import AdversarialConfig, Discriminator, FrozenReward, TransitionBatch
-from difo_cli.methods.recording import ProgressFn, Recorder, mean_or_nan
+from difo_cli.methods.recording import RESUME_STREAM, ProgressFn, Recorder, mean_or_nan
 from difo_cli.methods.resume import agent_state, replay_arrays, restore_agent, restore_replay
 from difo_cli.recipes import Recipe
-from difo_cli.rl.agents import SACConfig, SupervisedPolicyConfig, build_agent, make_vec_env
+from difo_cli.rl.agents import SACConfig, SupervisedPolicyConfig, build_agent, derived_seed, make_vec_env
 from difo_cli.rl.evaluation import EvalResult
 from difo_cli.rl.relabel import RelabelingReplayBuffer
 from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv, TransitionHistory
@@ -42,11 +42,11 @@ class AgentTransitions(Protocol):
 
     def size(self) -> int: ...
 
-    def sample_obs_pairs(self, batch_size: int) -> tuple[torch.Tensor, torch.Tensor]: ...
+    def sample_obs_pairs(self, batch_size: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]: ...
 
 
 class ExpertSampler:
-    """Endless shuffled, drop-last minibatches of expert (s, s') pairs, on ``device``."""
+    """Endless shuffled, drop-last minibatches of expert (s, s', terminal), on ``device``."""
 
     def state(self) -> dict[str, Any]:
         return {"generator": self.generator.get_state(), "order": self._order, "pos": self._pos}
@@ -59,6 +59,7 @@ class ExpertSampler:
         pairs = demos.obs_pairs()
         self.obs = torch.as_tensor(pairs.obs, device=device)
         self.next_obs = torch.as_tensor(pairs.next_obs, device=device)
+        self.terminals = torch.as_tensor(pairs.dones, dtype=torch.float32, device=device)
         self.batch_size = batch_size
         self.generator = torch.Generator().manual_seed(seed)
         self._order = torch.empty(0, dtype=torch.long)
@@ -74,7 +75,7 @@ class ExpertSampler:
             idx = self._order[self._pos : self._pos + self.batch_size]
             self._pos += self.batch_size
         idx = idx.to(self.obs.device)
-        return TransitionBatch(self.obs[idx], self.next_obs[idx])
+        return TransitionBatch(self.obs[idx], self.next_obs[idx], self.terminals[idx])
 
 
 class AdversarialTrainer:
@@ -119,10 +120,10 @@ class AdversarialTrainer:
             self.agent_transitions = venv.history
         self.venv = venv
 
-    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
         self.discriminator.eval()
         with torch.no_grad():
-            r = self.discriminator.reward(obs, next_obs)
+            r = self.discriminator.reward(obs, next_obs, terminals)
         self.discriminator.train()
         return r
 
@@ -186,7 +187,8 @@ class AdversarialTrainer:
             arrays, state["replay"] = replay_arrays(self.agent_transitions)
         elif isinstance(self.agent_transitions, TransitionHistory):
             h = self.agent_transitions
-            arrays = {"history/obs": h.obs, "history/next_obs": h.next_obs}
+            arrays = {"history/obs": h.obs, "history/next_obs": h.next_obs,
+                      "history/terminals": h.terminals}
             state["history"] = {"pos": h.pos, "full": h.full}
         if isinstance(self.venv, VecNormalize):
             rms = self.venv.ret_rms
@@ -206,6 +208,7 @@ class AdversarialTrainer:
         if "history" in state and isinstance(self.agent_transitions, TransitionHistory):
             h = self.agent_transitions
             h.obs[:], h.next_obs[:] = arrays["history/obs"], arrays["history/next_obs"]
+            h.terminals[:] = arrays["history/terminals"]
             h.pos, h.full = state["history"]["pos"], state["history"]["full"]
         if isinstance(self.venv, VecNormalize):
             rms = self.venv.ret_rms
@@ -214,7 +217,7 @@ class AdversarialTrainer:
         if isinstance(self.discriminator, FrozenReward):
             self.discriminator.requires_grad_(False)
         steps = int(state["step"])
-        self.venv.seed(self.seed + steps)  # fresh episodes, seeded by where the run resumes
+        self.venv.seed(derived_seed(self.seed, RESUME_STREAM, steps))  # fresh episodes, reproducibly
         self.resumed = True
         return tensors["disc_sums"], tensors["disc_rounds"]
 

@@ -16,10 +16,13 @@ from difo_cli.diffusion.unet2d import ConvEncoder
 
 
 class TransitionBatch(NamedTuple):
-    """A batch of state-only transitions: ``obs`` (B, *S), ``next_obs`` (B, *S)."""
+    """A batch of state-only transitions: ``obs`` (B, *S), ``next_obs`` (B, *S), and
+    ``terminals`` (B,), 1.0 where s' ends its episode by termination (not by a time limit);
+    None when unknown (treated as no terminal)."""
 
     obs: torch.Tensor
     next_obs: torch.Tensor
+    terminals: torch.Tensor | None = None
 
 
 PIXEL_FEATURES = 512  # the conv trunk's output width (official notes §3, CnnRewardNet)
@@ -55,8 +58,10 @@ class Discriminator(nn.Module, ABC):
     """Scores transitions; a high logit means 'looks like the expert'."""
 
     @abstractmethod
-    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
-        """(B, *S), (B, *S) → (B,) logits."""
+    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor,
+                              terminals: torch.Tensor | None = None) -> torch.Tensor:
+        """(B, *S), (B, *S) → (B,) logits. ``terminals`` (B,) matters only to a method whose
+        logit bootstraps through s' (AIRLfO's γ·h(s')); the others ignore it."""
 
     @abstractmethod
     def loss(
@@ -65,7 +70,8 @@ class Discriminator(nn.Module, ABC):
         """The training loss on equal-sized expert and agent batches, and scalar stats."""
 
     @abstractmethod
-    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor,
+               terminals: torch.Tensor | None = None) -> torch.Tensor:
         """(B,) policy reward; called under ``torch.no_grad`` in eval mode."""
 
 
@@ -113,8 +119,10 @@ class BCEDiscriminator(Discriminator):
     def loss(
         self, expert: TransitionBatch, agent: TransitionBatch
     ) -> tuple[torch.Tensor, dict[str, float]]:
+        terminals = (None if expert.terminals is None or agent.terminals is None
+                     else torch.cat([expert.terminals, agent.terminals]))
         logits = self.logits_expert_is_high(torch.cat([expert.obs, agent.obs]),
-                                            torch.cat([expert.next_obs, agent.next_obs]))
+                                            torch.cat([expert.next_obs, agent.next_obs]), terminals)
         bce, stats = bce_expert_vs_agent(logits, len(expert.obs))
         return bce, {"disc/loss": bce.item(), **stats}
 
@@ -129,35 +137,45 @@ def mlp(in_dim: int, hidden: list[int], out_dim: int) -> nn.Sequential:
 
 
 class StateNormalizer(nn.Module):
-    """Maps each state feature's expert range to [−1, 1]; fixed once built.
+    """Maps each state feature's expert range to [−1, 1], clamped to [−``bound``, ``bound``];
+    fixed once built.
 
     Computed once from the expert demos (s and s' together) and frozen, unlike the authors'
     MinMaxNorm, which widens with every agent batch (official notes §1.3): a frozen map keeps
     the discriminator's input — and so the reward — from drifting with the agent's history and
     outliers, and it puts expert states in the [−1, 1] range the noise schedule assumes.
-    Features constant in the demos get a half-range of ``min_half_range``.
+
+    Two guards keep inputs the nets can have learnt something about (issue 12): a feature that
+    barely moves in the demos (the kettle in the microwave demos) gets a half-range of at least
+    ``floor_fraction`` of the median feature's, instead of a tiny one that turns a random
+    policy's knock into values of ~3,000; and every value is clamped to ±``bound`` (5: two
+    expert ranges beyond either edge), so a transition far outside the demos is "far", not an
+    extrapolation the nets never saw. Within the expert range the map is unchanged.
     """
 
     center: torch.Tensor
     half_range: torch.Tensor
 
-    def __init__(self, obs_shape: tuple[int, ...], min_half_range: float = 1e-3) -> None:
+    def __init__(self, obs_shape: tuple[int, ...], bound: float = 5.0, floor_fraction: float = 0.1,
+                 min_half_range: float = 1e-3) -> None:
         super().__init__()
-        self.min_half_range = min_half_range
+        self.bound, self.floor_fraction, self.min_half_range = bound, floor_fraction, min_half_range
         self.register_buffer("center", torch.zeros(obs_shape))
         self.register_buffer("half_range", torch.ones(obs_shape))
 
     @classmethod
-    def from_pairs(cls, pairs: ObsPairs) -> StateNormalizer:
+    def from_pairs(cls, pairs: ObsPairs, **settings: float) -> StateNormalizer:
         both = np.concatenate([pairs.obs, pairs.next_obs])
         lo, hi = both.min(axis=0), both.max(axis=0)
-        norm = cls(tuple(both.shape[1:]))
+        norm = cls(tuple(both.shape[1:]), **settings)
+        half = (hi - lo) / 2
+        floor = max(norm.min_half_range, norm.floor_fraction * float(np.median(half)))
         norm.center.copy_(torch.as_tensor((hi + lo) / 2))
-        norm.half_range.copy_(torch.as_tensor(np.maximum((hi - lo) / 2, norm.min_half_range)))
+        norm.half_range.copy_(torch.as_tensor(np.maximum(half, floor)))
         return norm
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return (x - self.center) / self.half_range
+        return ((x - self.center) / self.half_range).clamp(-self.bound, self.bound)
 
     def inverse(self, z: torch.Tensor) -> torch.Tensor:
         return z * self.half_range + self.center

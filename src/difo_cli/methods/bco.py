@@ -32,8 +32,8 @@ from torch import nn
 
 from difo_cli.methods.base import Normalizer, ObsSpace, input_net, make_normalizer
 from difo_cli.methods.bc import BCFitter
-from difo_cli.methods.recording import ProgressFn, Recorder, mean_or_nan
-from difo_cli.rl.agents import build_agent, make_vec_env
+from difo_cli.methods.recording import RESUME_STREAM, ProgressFn, Recorder, mean_or_nan
+from difo_cli.rl.agents import build_agent, derived_seed, make_vec_env
 from difo_cli.rl.evaluation import EvalResult
 
 if TYPE_CHECKING:  # run-time imports would cycle: recipes → method registry → this module
@@ -211,7 +211,7 @@ class BCOTrainer:
         self.episode_successes = list(tensors["episode_successes"])
         self.episodes_before = state["n_episodes"] - len(self.episode_returns)
         steps = int(state["step"])
-        self.venv.seed(self.seed + steps)  # fresh episodes, seeded by where the run resumes
+        self.venv.seed(derived_seed(self.seed, RESUME_STREAM, steps))  # fresh episodes, reproducibly
         self._obs = self.venv.reset()
         return steps, int(state["iterations"])
 

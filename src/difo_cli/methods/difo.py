@@ -23,7 +23,8 @@ Choices, with reasons:
 - L_MSE is the mean of L^E over expert rows, as Eq. 7 writes it. The authors' code averages
   over expert and (zeroed) agent rows, i.e. half of that (official notes §1.6).
   ``mse_on_agent: true`` adds the mean of L^A over agent rows (the appendix ablation).
-- One logit scale λ_σ serves training and reward (the authors' reward path hard-codes 10).
+- One logit scale λ_σ serves training and reward unless ``reward_logit_scale`` is set (the
+  authors' reward path hard-codes 10; DIFO-Uncond uses that, see ``difo_uncond.py``).
 - Inputs are normalised by a frozen expert-range map (see ``StateNormalizer``).
 - On pixels (official notes §1.8) the newest frame of s' is denoised by a 2D U-Net
   (``diffusion/unet2d.py``) whose every block gets label_table(c) + CNN(s); ``condition_crop``
@@ -128,6 +129,10 @@ class DifoConfig(AdversarialConfig, PixelDenoiserConfig):
     bce_weight: Annotated[float, Field(ge=0)] = 0.1
     mse_weight: Annotated[float, Field(ge=0)] = 1.0
     logit_scale: Annotated[float, Field(gt=0)] = 10.0
+    reward_logit_scale: Annotated[float, Field(gt=0)] | None = Field(
+        default=None, description="λ_σ of the reward's logit; unset, ``logit_scale`` (the paper's "
+        "DIFO-Uncond trains with 1 and rewards with 10)."
+    )
     emb_dim: Annotated[int, Field(gt=1)] = Field(default=128, description="MLP U-Net (vector states).")
     units: list[Annotated[int, Field(gt=1)]] = Field(default=[256, 256, 256], min_length=2,
                                                      description="MLP U-Net (vector states).")
@@ -138,6 +143,13 @@ class DifoConfig(AdversarialConfig, PixelDenoiserConfig):
     mse_on_agent: bool = Field(
         default=False, description="Also minimise L^A on agent rows (the paper's appendix ablation)."
     )
+
+    @model_validator(mode="after")
+    def _even_emb_dim(self) -> DifoConfig:
+        if self.emb_dim % 2:
+            raise ValueError(f"emb_dim {self.emb_dim} must be even (sinusoidal time embedding: "
+                             "half sines, half cosines)")
+        return self
 
 
 class DifoDiscriminator(Discriminator):
@@ -177,13 +189,16 @@ class DifoDiscriminator(Discriminator):
                                 None if s is None else tile(s, 2), labels, t, noise)
         return losses[:b], losses[b:]
 
-    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
-        """λ_σ·(L^A − L^E) with reward-time timesteps, averaged over ``n_reward_samples``."""
+    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor,
+                              terminals: torch.Tensor | None = None) -> torch.Tensor:
+        """λ_σ·(L^A − L^E) with reward-time timesteps, averaged over ``n_reward_samples``; λ_σ is
+        the reward's (``reward_logit_scale``)."""
         n = self.config.n_reward_samples
         loss_agent, loss_expert = self.denoising_losses(
             tile(obs, n), tile(next_obs, n), *self.config.reward_t_range
         )
-        logits = self.config.logit_scale * (loss_agent - loss_expert)
+        scale = self.config.reward_logit_scale or self.config.logit_scale
+        logits = scale * (loss_agent - loss_expert)
         return logits.view(n, len(obs)).mean(dim=0)
 
     def loss(
@@ -209,8 +224,9 @@ class DifoDiscriminator(Discriminator):
             }
         return total, stats
 
-    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
-        return F.softplus(self.logits_expert_is_high(obs, next_obs))
+    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor,
+               terminals: torch.Tensor | None = None) -> torch.Tensor:
+        return F.softplus(self.logits_expert_is_high(obs, next_obs, terminals))
 
     @torch.no_grad()
     def sample_next_obs(self, obs: torch.Tensor, n_steps: int | None = None) -> torch.Tensor:

@@ -77,11 +77,13 @@ class DifoNaReward(FrozenReward):
         loss = self.expert_label_loss(expert.obs, expert.next_obs, 0, self.config.n_timesteps).mean()
         return loss, {"pretrain/loss_expert_label_on_expert": loss.item()}
 
-    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor,
+                              terminals: torch.Tensor | None = None) -> torch.Tensor:
         """−L^E at reward-time timesteps, averaged over ``n_reward_samples``."""
         n = self.config.n_reward_samples
         losses = self.expert_label_loss(tile(obs, n), tile(next_obs, n), *self.config.reward_t_range)
         return -losses.view(n, len(obs)).mean(dim=0)
 
-    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor,
+               terminals: torch.Tensor | None = None) -> torch.Tensor:
         return self.logits_expert_is_high(obs, next_obs)

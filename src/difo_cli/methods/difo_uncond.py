@@ -3,12 +3,13 @@
 The label-conditioned diffusion model denoises the joint transition x = (s, s') — nothing
 conditions it but the expert/agent label — and is trained with BCE only:
 
-    logit = λ_σ · (L^A(x) − L^E(x)),  L_D = BCE,  r = softplus(logit).
+    logit = λ_σ · (L^A(x) − L^E(x)),  L_D = BCE,  r = softplus(λ_r · (L^A(x) − L^E(x))).
 
 It is GAIfO with DIFO's diffusion discriminator in place of the MLP, isolating the effect of
-the architecture. The authors train with λ_σ = 1 but compute the reward with λ_σ = 10
-(official notes §1.7, §3.7); here one ``logit_scale`` (default 1, the paper's table) serves
-both, so the reward is −log(1 − D) of the very D that was trained.
+the architecture. The paper's table lists both a logit scale of 1 and λ_σ = 10 for it: the
+authors train D with scale 1 and compute the reward with 10 (official notes §1.7, §3.7), so
+the reward is softplus(10·(L^A − L^E)), not −log(1 − D) of the D that was trained. Here
+``logit_scale`` (1) is the training scale and ``reward_logit_scale`` (10) the reward's, as theirs.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ class DifoUncondConfig(DifoConfig):
     bce_weight: Annotated[float, Field(ge=0)] = 1.0
     mse_weight: Annotated[float, Field(ge=0)] = 0.0
     logit_scale: Annotated[float, Field(gt=0)] = 1.0
+    reward_logit_scale: Annotated[float, Field(gt=0)] | None = 10.0
 
 
 class DifoUncondDiscriminator(DifoDiscriminator):

@@ -34,9 +34,11 @@ class GaifoDiscriminator(BCEDiscriminator):
         self.normalizer = normalizer
         self.net = input_net(obs, 2, list(config.hidden), 1)
 
-    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor,
+                              terminals: torch.Tensor | None = None) -> torch.Tensor:
         x = torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=1)
         return self.net(x).squeeze(-1)
 
-    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
-        return F.softplus(self.logits_expert_is_high(obs, next_obs))
+    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor,
+               terminals: torch.Tensor | None = None) -> torch.Tensor:
+        return F.softplus(self.logits_expert_is_high(obs, next_obs, terminals))

@@ -14,7 +14,7 @@ from stable_baselines3.common.vec_env import VecEnv
 from torch import nn
 
 from difo_cli.methods.resume import restore_rng, rng_state
-from difo_cli.rl.agents import make_vec_env
+from difo_cli.rl.agents import derived_seed, make_vec_env
 from difo_cli.rl.evaluation import EvalResult, evaluate
 
 if TYPE_CHECKING:  # run-time imports would cycle: recipes → method registry → trainers
@@ -22,7 +22,8 @@ if TYPE_CHECKING:  # run-time imports would cycle: recipes → method registry �
     from difo_cli.recipes import Recipe
     from difo_cli.runs import RunDir
 
-EVAL_SEED_OFFSET = 1_000_003
+EVAL_STREAM = 1  # derived_seed(seed, EVAL_STREAM) seeds the evaluation envs
+RESUME_STREAM = 2  # derived_seed(seed, RESUME_STREAM, steps) reseeds envs on resume
 
 
 class Progress(NamedTuple):
@@ -57,7 +58,8 @@ class Recorder:
         self.recipe, self.task, self.run, self.progress = recipe, task, run, progress
         self.total_steps, self.unit = total_steps, unit
         self.column = unit.replace(" ", "_")  # env_steps or batches, in metrics.jsonl and eval.csv
-        self.eval_venv: VecEnv = make_vec_env(task, min(recipe.eval.episodes, 10), seed + EVAL_SEED_OFFSET)
+        self.eval_venv: VecEnv = make_vec_env(task, min(recipe.eval.episodes, 10),
+                                               derived_seed(seed, EVAL_STREAM))
         self.start = time.perf_counter()
         self.best_metric = -math.inf
         self.last_eval: EvalResult | None = None

@@ -48,13 +48,14 @@ class WaifoCritic(Discriminator):
     def features(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         return torch.cat([self.normalizer(obs), self.normalizer(next_obs)], dim=1)
 
-    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+    def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor,
+                              terminals: torch.Tensor | None = None) -> torch.Tensor:
         return self.net(self.features(obs, next_obs)).squeeze(-1)
 
     def loss(
         self, expert: TransitionBatch, agent: TransitionBatch
     ) -> tuple[torch.Tensor, dict[str, float]]:
-        x_e, x_a = self.features(*expert), self.features(*agent)
+        x_e, x_a = self.features(expert.obs, expert.next_obs), self.features(agent.obs, agent.next_obs)
         f_e, f_a = self.net(x_e).squeeze(-1), self.net(x_a).squeeze(-1)
         n = min(len(f_e), len(f_a))
         cost = (x_e[:n] - x_a[:n]).flatten(1).norm(dim=1)
@@ -65,5 +66,6 @@ class WaifoCritic(Discriminator):
                  "disc/regulariser": regulariser.item()}
         return total, stats
 
-    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+    def reward(self, obs: torch.Tensor, next_obs: torch.Tensor,
+               terminals: torch.Tensor | None = None) -> torch.Tensor:
         return self.logits_expert_is_high(obs, next_obs)

@@ -2,17 +2,65 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Annotated, Any, Literal
 
+import numpy as np
+import torch
+from gymnasium import spaces
 from pydantic import BaseModel, ConfigDict, Field
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.logger import Logger
-from stable_baselines3.common.preprocessing import is_image_space
+from stable_baselines3.common.preprocessing import get_flattened_obs_dim, is_image_space
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor
 from torch import nn
 
 from difo_cli.envs.registry import TaskSpec, env_factory
+
+
+class RunningObsNorm(BaseFeaturesExtractor):
+    """Observations standardised by running statistics inside the policy (the authors wrap every
+    state-based policy in ``RunningNorm``, official notes §1.3, §5.1), clipped to ±10 as SB3's
+    ``VecNormalize`` does.
+
+    Statistics update on every forward pass in training mode — SB3 switches the policy to
+    training mode only for its gradient updates, so they follow the batches the policy learns
+    from — and are frozen in evaluation mode (collection, ``predict``). They are buffers named
+    ``running_*``: they travel in the policy's state dict (checkpoints, resume points) and SAC
+    copies them to its target critic. The env, and so the replay buffer the discriminator
+    relabels from, keeps raw observations.
+    """
+
+    running_mean: torch.Tensor
+    running_var: torch.Tensor
+    running_count: torch.Tensor
+
+    def __init__(self, observation_space: spaces.Box, clip: float = 10.0, eps: float = 1e-8) -> None:
+        super().__init__(observation_space, features_dim=get_flattened_obs_dim(observation_space))
+        self.clip, self.eps = clip, eps
+        shape = observation_space.shape
+        self.register_buffer("running_mean", torch.zeros(shape))
+        self.register_buffer("running_var", torch.ones(shape))
+        self.register_buffer("running_count", torch.tensor(1e-4, dtype=torch.float64))
+
+    @torch.no_grad()
+    def _update(self, x: torch.Tensor) -> None:
+        """Chan et al.'s parallel mean/variance update with a batch, as SB3's RunningMeanStd."""
+        total = self.running_count + len(x)
+        w_old, w_new = (self.running_count / total).float(), (len(x) / total).float()
+        delta = x.mean(dim=0) - self.running_mean
+        self.running_var.copy_(self.running_var * w_old + x.var(dim=0, unbiased=False) * w_new
+                               + delta.pow(2) * w_old * w_new)
+        self.running_mean.add_(delta * w_new)
+        self.running_count.copy_(total)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        if self.training:
+            self._update(obs)
+        z = (obs - self.running_mean) / torch.sqrt(self.running_var + self.eps)
+        return z.clamp(-self.clip, self.clip).flatten(1)
 
 
 class SACConfig(BaseModel):
@@ -35,6 +83,10 @@ class SACConfig(BaseModel):
         default=8, description="Env steps per env between updates (a round)."
     )
     gradient_steps: Annotated[int, Field(gt=0)] = 8
+    normalize_obs: bool = Field(
+        default=True, description="Running mean/std normalisation of vector observations inside "
+        "the policy (the authors' RunningNorm); pixels are always scaled by 1/255 instead."
+    )
 
 
 class PPOConfig(BaseModel):
@@ -58,6 +110,10 @@ class PPOConfig(BaseModel):
     max_grad_norm: Annotated[float, Field(gt=0)] = 0.6
     net_arch: list[Annotated[int, Field(gt=0)]] = [64, 64]
     disc_buffer_size: Annotated[int, Field(gt=0)] = 10_000
+    normalize_obs: bool = Field(
+        default=True, description="Running mean/std normalisation of vector observations inside "
+        "the policy (the authors' RunningNorm); pixels are always scaled by 1/255 instead."
+    )
 
 
 class SupervisedPolicyConfig(BaseModel):
@@ -72,6 +128,10 @@ class SupervisedPolicyConfig(BaseModel):
         default="tanh", description="Hidden activation (SB3's default tanh; the paper's PointMaze uses relu)."
     )
     n_envs: Annotated[int, Field(gt=0)] = 8
+    normalize_obs: bool = Field(
+        default=True, description="Running mean/std normalisation of vector observations inside "
+        "the policy (the authors' RunningNorm); pixels are always scaled by 1/255 instead."
+    )
 
 
 RLConfig = Annotated[SACConfig | PPOConfig | SupervisedPolicyConfig, Field(discriminator="algo")]
@@ -86,11 +146,15 @@ def build_agent(
     ``replay_buffer_class`` is SAC's; PPO gets its rewards from the env it is given. A
     supervised policy is hosted by a PPO object that is never asked to learn, for its
     ``predict`` and its policy class. Image observations get SB3's ``CnnPolicy`` (NatureCNN,
-    pixels / 255, as the paper's CarRacing), with ``net_arch`` after the 512 CNN features.
+    pixels / 255, as the paper's CarRacing), with ``net_arch`` after the 512 CNN features;
+    vector observations go through :class:`RunningObsNorm` when ``normalize_obs``.
     """
-    policy = "CnnPolicy" if is_image_space(venv.observation_space) else "MlpPolicy"
+    pixels = is_image_space(venv.observation_space)
+    policy = "CnnPolicy" if pixels else "MlpPolicy"
     # Fused Adam: one kernel per step instead of one per parameter tensor (CPU and CUDA).
     kwargs: dict[str, Any] = {"net_arch": list(config.net_arch), "optimizer_kwargs": {"fused": True}}
+    if config.normalize_obs and not pixels:
+        kwargs["features_extractor_class"] = RunningObsNorm
     agent: SAC | PPO
     if isinstance(config, SACConfig):
         agent = SAC(
@@ -117,9 +181,29 @@ def build_agent(
     return agent
 
 
+def derived_seed(seed: int, *stream: int) -> int:
+    """A seed for one named stream of run ``seed`` (evaluation, a resumed segment), independent
+    of every other run's and stream's."""
+    return int(np.random.SeedSequence([seed, *stream]).generate_state(1)[0])
+
+
+class IndependentlySeededVecEnv(DummyVecEnv):
+    """``seed(s)`` gives env i the i-th child of ``SeedSequence(s)``, not SB3's ``s + i``: with
+    ``s + i``, runs seeded s and s + 1 share 7 of their 8 env streams and the spread over seeds
+    is understated (issue 12). SB3's algorithms call ``seed`` when built, so this is where the
+    per-env seeds must come from."""
+
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        if seed is None:
+            return super().seed(seed)
+        children = np.random.SeedSequence(seed).spawn(self.num_envs)
+        self._seeds = [int(c.generate_state(1)[0]) for c in children]
+        return self._seeds
+
+
 def make_vec_env(spec: TaskSpec, n_envs: int, seed: int) -> VecMonitor:
-    """``n_envs`` copies of the task in one process (the envs are cheap next to the nets),
-    seeded ``seed, seed + 1, …``; VecMonitor records true returns for logging."""
-    venv = VecMonitor(DummyVecEnv([env_factory(spec)] * n_envs))
+    """``n_envs`` copies of the task in one process (the envs are cheap next to the nets), with
+    independent per-env seeds; VecMonitor records true returns for logging."""
+    venv = VecMonitor(IndependentlySeededVecEnv([env_factory(spec)] * n_envs))
     venv.seed(seed)
     return venv

@@ -18,29 +18,31 @@ from difo_cli.rl.relabel import RewardFn
 
 
 class TransitionHistory:
-    """The last ``capacity`` agent transitions (s, s'), which the discriminator samples from;
-    pixels stay uint8 (8192 CarRacing pairs: 134 MB, against 537 MB as float32)."""
+    """The last ``capacity`` agent transitions (s, s', terminal), which the discriminator samples
+    from; pixels stay uint8 (8192 CarRacing pairs: 134 MB, against 537 MB as float32)."""
 
     def __init__(self, capacity: int, obs_shape: tuple[int, ...], dtype: np.dtype[Any], device: str
                  ) -> None:
         self.obs = np.zeros((capacity, *obs_shape), dtype)
         self.next_obs = np.zeros((capacity, *obs_shape), dtype)
+        self.terminals = np.zeros(capacity, np.float32)
         self.capacity, self.device = capacity, device
         self.pos, self.full = 0, False
 
-    def add(self, obs: np.ndarray, next_obs: np.ndarray) -> None:
-        for o, n in zip(obs, next_obs, strict=True):
-            self.obs[self.pos], self.next_obs[self.pos] = o, n
+    def add(self, obs: np.ndarray, next_obs: np.ndarray, terminals: np.ndarray) -> None:
+        for o, n, d in zip(obs, next_obs, terminals, strict=True):
+            self.obs[self.pos], self.next_obs[self.pos], self.terminals[self.pos] = o, n, d
             self.pos = (self.pos + 1) % self.capacity
             self.full = self.full or self.pos == 0
 
     def size(self) -> int:
         return self.capacity if self.full else self.pos
 
-    def sample_obs_pairs(self, batch_size: int) -> tuple[torch.Tensor, torch.Tensor]:
+    def sample_obs_pairs(self, batch_size: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         inds = np.random.randint(0, self.size(), size=batch_size)
         return (torch.as_tensor(self.obs[inds], device=self.device),
-                torch.as_tensor(self.next_obs[inds], device=self.device))
+                torch.as_tensor(self.next_obs[inds], device=self.device),
+                torch.as_tensor(self.terminals[inds], device=self.device))
 
 
 class LearnedRewardVecEnv(VecEnvWrapper):
@@ -68,11 +70,14 @@ class LearnedRewardVecEnv(VecEnvWrapper):
         if self._last_obs is None:
             raise RuntimeError("step() before reset()")
         next_obs = np.array(obs, self.dtype, copy=True)
+        terminals = np.zeros(len(dones), np.float32)
         for i in np.flatnonzero(dones):
             next_obs[i] = infos[i]["terminal_observation"]
+            terminals[i] = not infos[i].get("TimeLimit.truncated", False)
         rewards = self.reward_fn(torch.as_tensor(self._last_obs, device=self.device),
-                                 torch.as_tensor(next_obs, device=self.device))
-        self.history.add(self._last_obs, next_obs)
+                                 torch.as_tensor(next_obs, device=self.device),
+                                 torch.as_tensor(terminals, device=self.device))
+        self.history.add(self._last_obs, next_obs, terminals)
         self._last_obs = np.asarray(obs)
         rewards_np = rewards.detach().cpu().numpy().astype(np.float32)
         self.last_reward_mean = float(rewards_np.mean())
