@@ -96,15 +96,17 @@ def summary(args: argparse.Namespace) -> None:
             "method": method, "seeds": len(runs),
             "budget": f"{budget.total} {'env steps' if budget.env_steps else 'batches'}",
             "final_success_mean": np.mean(finals), "final_success_std": np.std(finals),
-            "best_success_mean": np.mean(bests), "per_seed_final": " ".join(f"{v:.2f}" for v in finals),
+            "oracle_best_success_mean": np.mean(bests),
+            "per_seed_final": " ".join(f"{v:.2f}" for v in finals),
             "train_success_mean": np.mean(trains), "train_success_std": np.std(trains),
             "wall_min_per_seed": np.mean(walls),
         })
-    print(f"{'method':<12} {'seeds':>5} {'budget':>20} {'final eval success':>18} {'best':>6} "
+    print(f"{'method':<12} {'seeds':>5} {'budget':>20} {'final eval success':>18} {'oracle best':>11} "
           f"{'train success':>14}  per seed (final eval)  min/seed")
     for r in rows:
         print(f"{r['method']:<12} {r['seeds']:>5} {r['budget']:>20} {r['final_success_mean']:10.2f} ± "
-              f"{r['final_success_std']:.2f} {r['best_success_mean']:6.2f} {r['train_success_mean']:7.2f} ± "
+              f"{r['final_success_std']:.2f} {r['oracle_best_success_mean']:11.2f} "
+              f"{r['train_success_mean']:7.2f} ± "
               f"{r['train_success_std']:.2f}  {r['per_seed_final']:<21}  {r['wall_min_per_seed']:.1f}")
     if args.csv:
         with open(args.csv, "w", newline="") as f:

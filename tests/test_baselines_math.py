@@ -1,5 +1,6 @@
 """The baselines' objectives and rewards, written out (GAIfO, WAIfO)."""
 
+import pytest
 import torch
 import torch.nn.functional as F
 
@@ -19,30 +20,39 @@ def test_gaifo_bce_and_softplus_reward() -> None:
     d = GaifoDiscriminator(GaifoConfig(hidden=[16]), ObsSpace((2,)), StateNormalizer((2,)))
     e, a = batch(8), batch(8, 1.0)
     loss, _ = d.loss(e, a)
-    logits = torch.cat([d.logits_expert_is_high(*e), d.logits_expert_is_high(*a)])
+    logits = torch.cat([d.logits_expert_is_high(e.obs, e.next_obs),
+                        d.logits_expert_is_high(a.obs, a.next_obs)])
     expected = F.binary_cross_entropy_with_logits(logits, torch.cat([torch.ones(8), torch.zeros(8)]))
     torch.testing.assert_close(loss, expected)
-    torch.testing.assert_close(d.reward(*a), F.softplus(d.logits_expert_is_high(*a)))
+    torch.testing.assert_close(d.reward(a.obs, a.next_obs),
+                               F.softplus(d.logits_expert_is_high(a.obs, a.next_obs)))
 
 
-def test_waifo_hinge_regulariser_only_penalises_violations() -> None:
+def test_waifo_loss_and_reward_by_hand() -> None:
+    """A linear critic f(x) = 3·x₀ + 1 on x = (s, s'), ε = 0.5 (so 1/(4ε) = 0.5), three pairs:
+
+    pair  x_E            x_A            f_E  f_A  ‖x_E − x_A‖  f_E − f_A − cost  hinge²
+    1     (1, 0, 0, 0)   (0, 0, 0, 0)   4    1    1             2                 4
+    2     (0, 0, 0, 0)   (0, 0, 0, 1)   1    1    1            −1                 0
+    3     (0, 0, 0, 0)   (2, 0, 0, 0)   1    7    2            −8                 0
+
+    regulariser = 0.5 · (4 + 0 + 0) / 3 = 2/3; E_E f − E_A f = 2 − 3 = −1;
+    total = −(−1) + 2/3 = 5/3. Without the hinge the regulariser would be 0.5 · 69 / 3, with the
+    hinge the other way round 0.5 · 16 / 3, and with the Wasserstein term's sign reversed the
+    total would be −1/3."""
     critic = WaifoCritic(WaifoConfig(hidden=[8], epsilon=0.5), ObsSpace((2,)), StateNormalizer((2,)))
-    e, a = batch(6), batch(6, 2.0)
-    with torch.no_grad():  # a constant critic satisfies f(x_E) − f(x_A) ≤ cost everywhere
-        for p in critic.net.parameters():
-            p.zero_()
-    loss, stats = critic.loss(e, a)
-    assert stats["disc/regulariser"] == 0.0 and loss.item() == 0.0
-    with torch.no_grad():  # a critic that separates by far more than the transport cost
-        critic.net[-1].bias.fill_(0.0)
-        critic.net[-1].weight.fill_(0.0)
-        critic.net[0].weight.fill_(0.0)
-        critic.net[0].bias.fill_(1.0)
-        critic.net[-1].weight[0, 0] = 1.0
-    x_e, x_a = critic.features(*e), critic.features(*a)
-    f_e = critic.net(x_e).squeeze(-1)
-    f_a = critic.net(x_a).squeeze(-1)
-    gap = torch.relu(f_e - f_a - (x_e - x_a).norm(dim=-1)).pow(2).mean() / (4 * 0.5)
-    _, stats = critic.loss(e, a)
-    assert abs(stats["disc/regulariser"] - gap.item()) < 1e-6
-    torch.testing.assert_close(critic.reward(*e), critic.logits_expert_is_high(*e))
+    linear = torch.nn.Linear(4, 1)
+    with torch.no_grad():
+        linear.weight.copy_(torch.tensor([[3.0, 0.0, 0.0, 0.0]]))
+        linear.bias.fill_(1.0)
+    critic.net = linear
+    expert = TransitionBatch(torch.tensor([[1.0, 0.0], [0.0, 0.0], [0.0, 0.0]]), torch.zeros(3, 2))
+    agent = TransitionBatch(torch.tensor([[0.0, 0.0], [0.0, 0.0], [2.0, 0.0]]),
+                            torch.tensor([[0.0, 0.0], [0.0, 1.0], [0.0, 0.0]]))
+    loss, stats = critic.loss(expert, agent)
+    assert stats["disc/regulariser"] == pytest.approx(2 / 3)
+    assert stats["disc/wasserstein"] == pytest.approx(-1.0)
+    assert loss.item() == pytest.approx(5 / 3) and stats["disc/loss"] == pytest.approx(5 / 3)
+    # the policy's reward is f itself: high where the critic says "expert"
+    torch.testing.assert_close(critic.reward(expert.obs, expert.next_obs), torch.tensor([4.0, 1.0, 1.0]))
+    torch.testing.assert_close(critic.reward(agent.obs, agent.next_obs), torch.tensor([1.0, 1.0, 7.0]))

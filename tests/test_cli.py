@@ -164,3 +164,36 @@ def test_train_expert_refuses_a_scripted_task(tmp_path: Path) -> None:
     code, out = invoke("train-expert", "door", "--datasets", str(tmp_path))
     assert code == 2 and "scripted expert" in out and "walker, antmaze" in out
     assert not any(tmp_path.iterdir())
+
+
+def test_eval_defaults_to_the_last_checkpoint_and_can_sample_actions(datasets_root: Path,
+                                                                    tmp_path: Path) -> None:
+    """`best` is chosen by the ground-truth evaluation (an oracle); `difo eval` does not use it
+    unless asked, and `--stochastic` reaches the evaluation."""
+    import re
+    import shutil
+
+    code, out = invoke("train", str(SMOKE / "sine-difo.yaml"), "--datasets", str(datasets_root),
+                       "--runs", str(tmp_path))
+    assert code == 0, out
+    (run,) = (tmp_path / "smoke-sine-difo").iterdir()
+    shutil.rmtree(run / "checkpoints" / "best")  # a default of `best` would fail here
+
+    def returns(*args: str) -> tuple[float, str]:
+        code, out = invoke("eval", str(run), "--episodes", "8", *args)
+        assert code == 0, out
+        flat = " ".join(out.split())
+        assert "evaluation of 'last' checkpoints" in flat and "checkpoint 'last' (end of training)" in flat
+        match = re.search(r"│ 0 +│ (-?[0-9.]+) ± ([0-9.]+)", out)
+        assert match, out
+        return float(match[1]), flat
+
+    deterministic, flat = returns()
+    assert "deterministic actions" in flat
+    assert returns("--deterministic")[0] == deterministic
+    stochastic, flat = returns("--stochastic")
+    assert "stochastic actions" in flat and "deterministic" not in flat
+    assert stochastic != deterministic
+    assert returns("--stochastic")[0] == stochastic  # the agent is seeded: sampling repeats
+    code, out = invoke("eval", str(run), "--help")
+    assert "oracle" in out

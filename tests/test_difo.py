@@ -107,7 +107,8 @@ def test_normalizer_maps_expert_range_to_unit_box() -> None:
     norm = StateNormalizer.from_pairs(ObsPairs(obs, obs + 1, np.zeros(2, bool)))
     out = norm(torch.tensor([[0.0, 5.0], [3.0, 6.0]]))
     torch.testing.assert_close(out[:, 0], torch.tensor([-1.0, 1.0]))
-    assert torch.isfinite(out).all()
+    torch.testing.assert_close(out[:, 1], torch.tensor([-1.0, 1.0]))  # s in {5}, s' in {6}: [5, 6]
+    torch.testing.assert_close(norm.inverse(out), torch.tensor([[0.0, 5.0], [3.0, 6.0]]))
 
 
 def test_normalizer_floors_still_features_and_clamps_far_values() -> None:

@@ -26,13 +26,13 @@ def test_sine_generation_stays_in_the_state_space(datasets_root: Path, tmp_path:
     result = runner.invoke(app, ["generate", str(run), "--denoising-steps", "20",
                                  "--datasets", str(datasets_root)])
     assert result.exit_code == 0, result.output
-    with np.load(run / "generated" / "best.npz", allow_pickle=False) as z:
+    with np.load(run / "generated" / "last.npz", allow_pickle=False) as z:
         s, s_next = z["pairs_s"], z["pairs_next"]
     assert s.shape == s_next.shape == (2000, 1)
     assert s_next.min() >= -1e-5 and s_next.max() <= 1 + 1e-5  # inside the observation bounds
-    assert plot_generated(run / "generated" / "best.npz", tmp_path / "f.png") == [
+    assert plot_generated(run / "generated" / "last.npz", tmp_path / "f.png") == [
         "expert (s, s')", "generated (s, ŝ')"]
-    assert (run / "generated" / "best.png").stat().st_size > 1000
+    assert (run / "generated" / "last.png").stat().st_size > 1000
 
 
 def test_pointmaze_trajectories_from_expert_starts(datasets_root: Path, tmp_path: Path) -> None:
@@ -40,12 +40,12 @@ def test_pointmaze_trajectories_from_expert_starts(datasets_root: Path, tmp_path
     result = runner.invoke(app, ["generate", str(run), "--length", "3", "--trajectories", "2",
                                  "--denoising-steps", "10", "--datasets", str(datasets_root)])
     assert result.exit_code == 0, result.output
-    with np.load(run / "generated" / "best.npz", allow_pickle=False) as z:
+    with np.load(run / "generated" / "last.npz", allow_pickle=False) as z:
         expert, generated, walls = z["expert"], z["generated"], z["walls"]
     assert expert.shape == generated.shape == (2, 4, 8)
     np.testing.assert_allclose(generated[:, 0], expert[:, 0])  # starts at the expert's s_0
     assert len(walls) > 0
-    state = torch.load(run / "checkpoints" / "best" / "discriminator.pt", weights_only=True)
+    state = torch.load(run / "checkpoints" / "last" / "discriminator.pt", weights_only=True)
     lo = (state["normalizer.center"] - state["normalizer.half_range"]).numpy()
     hi = (state["normalizer.center"] + state["normalizer.half_range"]).numpy()
     assert (generated >= lo - 1e-4).all() and (generated <= hi + 1e-4).all()  # the expert range
@@ -68,7 +68,7 @@ def test_plot_reward_panels_for_difo_and_gaifo(datasets_root: Path, tmp_path: Pa
     text = " ".join(result.output.split())
     assert "expert (s, s'); generated (s, ŝ'); difo:" in text and "; gaifo:" in text
     assert out.stat().st_size > 1000
-    with np.load(gaifo / "reward" / "best.npz", allow_pickle=False) as z:
+    with np.load(gaifo / "reward" / "last.npz", allow_pickle=False) as z:
         assert z["reward"].shape == (16, 16) and (z["reward"] > 0).all()  # softplus > 0
         assert "pairs_s" not in z.files  # GAIfO has no generative model
 

@@ -1,16 +1,17 @@
 """Contract tests over the method registry: every method trains on the shared harness."""
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 import torch
 
 from difo_cli import recipes
-from difo_cli.data import ObsSpace
+from difo_cli.data import ObsPairs, ObsSpace
 from difo_cli.errors import DataError
 from difo_cli.experiment import load_task_demos, train
-from difo_cli.methods.base import StateNormalizer, TransitionBatch
+from difo_cli.methods.base import FrozenReward, StateNormalizer, TransitionBatch
 from difo_cli.methods.registry import METHODS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,24 +82,55 @@ def test_bc_is_the_privileged_exception(datasets_root: Path, tmp_path: Path) -> 
     assert not (tmp_path / "runs").exists()
 
 
+def test_every_discriminator_method_is_covered() -> None:
+    """The registry-driven tests above and below run for each of these (and any added later)."""
+    assert {"difo", "difo-na", "difo-uncond", "gaifo", "waifo", "airlfo"} <= set(DISCRIMINATOR_METHODS)
+
+
+# Small networks for the fixed-batch tests: each field is set where a method's Config has it.
+SMALL_NETS = {"hidden": [32, 32], "potential_hidden": [16], "units": [64, 64], "emb_dim": 16}
+SHIFT = 0.2  # expert s' = s + SHIFT, agent s' = s − SHIFT, s uniform in [−1, 1]²
+
+
+def shifted(n: int, shift: float, gen: torch.Generator) -> TransitionBatch:
+    obs = torch.rand(n, 2, generator=gen) * 2 - 1
+    return TransitionBatch(obs, obs + shift)
+
+
+def small_config(name: str) -> Any:
+    config_cls = METHODS[name].config_cls
+    return config_cls(**{k: v for k, v in SMALL_NETS.items() if k in config_cls.model_fields})
+
+
 @pytest.mark.parametrize("name", DISCRIMINATOR_METHODS)
-def test_discriminator_loss_falls_on_fixed_batches(name: str, datasets_root: Path) -> None:
-    recipe = smoke_recipe(name)
-    _, demos = load_task_demos(recipe, datasets_root)
-    assert not demos.has_actions or METHODS[name].uses_expert_actions
-    pairs = demos.obs_pairs()
+def test_discriminator_learns_to_reward_expert_transitions_above_agent_ones(name: str) -> None:
+    """Every registered discriminator, trained by its own loss on fixed batches of a separable
+    2-D task, rewards held-out expert transitions above agent ones: swapped expert/agent labels
+    or a flipped reward sign fail here. A frozen expert-only reward (DIFO-NA) trains on the
+    expert batch alone, and must score the agent's off-manifold transitions lower."""
+    gen = torch.Generator().manual_seed(0)
     torch.manual_seed(0)
-    disc = METHODS[name].build(recipe.method, ObsSpace(demos.obs_shape), StateNormalizer.from_pairs(pairs))
-    expert = TransitionBatch(torch.as_tensor(pairs.obs[:128]), torch.as_tensor(pairs.next_obs[:128]))
-    agent_obs = torch.rand(128, 1)
-    agent = TransitionBatch(agent_obs, (agent_obs + 0.3).clamp(0, 1))
-    opt = torch.optim.Adam(disc.parameters(), lr=1e-3)
+    expert, agent = shifted(256, SHIFT, gen), shifted(256, -SHIFT, gen)
+    pairs = ObsPairs(expert.obs.numpy(), expert.next_obs.numpy(), np.zeros(256, bool))
+    config = small_config(name)
+    disc = METHODS[name].build(config, ObsSpace((2,)), StateNormalizer.from_pairs(pairs))
+    opt = torch.optim.Adam(disc.parameters(), lr=3e-3)
     losses = []
-    for _ in range(200):
-        loss, _ = disc.loss(expert, agent)
+    for _ in range(300):  # a frozen reward's pre-training sees the expert batch alone
+        loss, _ = disc.expert_loss(expert) if isinstance(disc, FrozenReward) else disc.loss(expert, agent)
         opt.zero_grad()
         loss.backward()
+        if config.max_grad_norm is not None:  # as the trainer does (WAIfO's default)
+            torch.nn.utils.clip_grad_norm_(disc.parameters(), config.max_grad_norm)
         opt.step()
         losses.append(loss.item())
     first, last = sum(losses[:10]) / 10, sum(losses[-10:]) / 10
     assert last < first - 0.1 * abs(first), (first, last)
+    disc.eval()
+    held_out_expert, held_out_agent = shifted(512, SHIFT, gen), shifted(512, -SHIFT, gen)
+    with torch.no_grad():  # diffusion rewards are noisy: average 8 reward-time draws
+        r_expert, r_agent = (torch.stack([disc.reward(b.obs, b.next_obs) for _ in range(8)]).mean(0)
+                             for b in (held_out_expert, held_out_agent))
+    assert r_expert.mean() > r_agent.mean(), (r_expert.mean(), r_agent.mean())
+    # most expert transitions outscore the typical agent one, not just on average
+    assert (r_expert > r_agent.median()).float().mean() >= 0.9

@@ -90,11 +90,95 @@ def test_plot_draws_one_panel_per_task_and_a_table(tmp_path: Path) -> None:
     rows = list(csv.DictReader(out.with_suffix(".csv").open()))
     assert [(r["curve"], r["seeds"], r["metric"]) for r in rows] == [
         ("smoke-sine-difo", "2", "return"), ("smoke-sine-gaifo", "2", "return")]
-    for r in rows:  # final = mean over seeds of each run's last eval.csv row
+    for r in rows:  # final = mean over seeds of each run's last training-episode return
         recipe_runs = [RunDir(p.parent) for p in runs.glob(f"{r['curve']}/*/recipe.yaml")]
-        finals = [run.evals()[-1]["return_mean"] for run in recipe_runs]
+        finals = [run.metrics()[-1]["train/return_mean"] for run in recipe_runs]
+        assert r["source"] == "train"
         assert float(r["final_mean"]) == pytest.approx(sum(finals) / 2)
-    assert "| sine | smoke-sine-difo | 2 | return |" in out.with_suffix(".md").read_text()
+    assert "| sine | smoke-sine-difo | 2 | return | training episodes |" in out.with_suffix(".md").read_text()
+
+
+def _fake_run(root: Path, recipe_file: str, seed: int, metrics: list[dict[str, float]],
+              evals: list[tuple[int, float]]) -> RunDir:
+    """A finished run directory whose metrics.jsonl and eval.csv are written as given (eval rows:
+    step and success rate), so the two sources plot different numbers."""
+    import json
+
+    recipe = recipes.load(SMOKE / recipe_file)
+    run = RunDir.create(root, recipe, seed, "pytest", "cpu")
+    run.update_meta(status="finished")
+    (run.path / "metrics.jsonl").write_text("".join(json.dumps(m) + "\n" for m in metrics))
+    unit = recipe.budget.unit
+    (run.path / "eval.csv").write_text(
+        f"{unit},return_mean,return_std,success_rate,length_mean,wall_s\n"
+        + "".join(f"{step},-1.0,0.0,{success},1.0,1.0\n" for step, success in evals))
+    return run
+
+
+def _train_rows(successes: list[float]) -> list[dict[str, float]]:
+    """A pre-training row without training-episode keys and a row before the first episode
+    ended (NaN), then one row every 64 steps with these training success rates."""
+    nan = float("nan")
+    return [{"env_steps": 0, "pretrain/steps": 10},
+            {"env_steps": 32, "train/success_rate": nan, "train/return_mean": nan}] + [
+        {"env_steps": 64 * (i + 1), "train/success_rate": v, "train/return_mean": -1.0, "disc/loss": 0.5}
+        for i, v in enumerate(successes)]
+
+
+def test_plot_reads_training_episodes_by_default_and_eval_csv_when_asked(tmp_path: Path) -> None:
+    import csv
+
+    from typer.testing import CliRunner
+
+    from difo_cli.cli import app
+
+    runs = tmp_path / "runs"
+    _fake_run(runs, "sine-difo.yaml", 0, _train_rows([0.1, 0.3, 0.6, 0.5]), [(128, 0.9), (256, 0.7)])
+    _fake_run(runs, "sine-difo.yaml", 1, _train_rows([0.2, 0.5, 0.4, 0.3]), [(128, 0.8), (256, 1.0)])
+    # BC counts batches and logs no training episodes: its curve comes from eval.csv, marked so.
+    _fake_run(runs, "sine-bc.yaml", 0, [{"batches": 16, "bc/loss": 1.0}, {"batches": 32, "bc/loss": 0.5}],
+              [(32, 0.25), (64, 0.75)])
+
+    def table(*args: str) -> tuple[str, list[dict[str, str]], str]:
+        out = tmp_path / "fig" / "curves"
+        result = CliRunner().invoke(app, ["plot", str(runs / "*"), "--out", str(out), *args])
+        assert result.exit_code == 0, result.output
+        return result.output, list(csv.DictReader(out.with_suffix(".csv").open())), \
+            out.with_suffix(".md").read_text()
+
+    output, rows, markdown = table()
+    bc, difo = rows
+    assert (difo["curve"], difo["metric"], difo["source"]) == ("smoke-sine-difo", "success", "train")
+    assert float(difo["final_mean"]) == pytest.approx((0.5 + 0.3) / 2)  # last training rows
+    assert float(difo["oracle_best_mean"]) == pytest.approx((0.6 + 0.5) / 2)  # max over time
+    assert int(difo["steps"]) == 256
+    assert (bc["curve"], bc["source"]) == ("smoke-sine-bc", "eval-fallback")
+    assert float(bc["final_mean"]) == pytest.approx(0.75)
+    assert "| final | best (oracle: max over time) |" in markdown
+    assert ("| smoke-sine-difo | 2 | success | training episodes | **40.0% ± 10.0%** | 55.0% ± 5.0% |"
+            in markdown)
+    assert "| smoke-sine-bc | 1 | success | eval.csv: no training episodes |" in markdown
+    assert "smoke-sine-bc has no training episodes" in " ".join(output.split())
+
+    _, rows, markdown = table("--curve", "eval")
+    bc, difo = rows
+    assert (difo["source"], bc["source"]) == ("eval", "eval")
+    assert float(difo["final_mean"]) == pytest.approx((0.7 + 1.0) / 2)  # last eval.csv rows
+    assert float(difo["oracle_best_mean"]) == pytest.approx((0.9 + 1.0) / 2)
+    assert "| smoke-sine-difo | 2 | success | eval.csv | **85.0% ± 15.0%** | 95.0% ± 5.0% |" in markdown
+
+
+def test_plot_without_training_episodes_yet_names_the_fix(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from difo_cli.cli import app
+
+    _fake_run(tmp_path, "sine-difo.yaml", 0, _train_rows([]), [(128, 0.5)])
+    result = CliRunner().invoke(app, ["plot", str(tmp_path), "--out", str(tmp_path / "c")])
+    assert result.exit_code == 2, result.output
+    assert "--curve eval" in " ".join(result.output.split())
+    result = CliRunner().invoke(app, ["plot", str(tmp_path), "--out", str(tmp_path / "c"), "--curve", "eval"])
+    assert result.exit_code == 0, result.output
 
 
 def test_checkpoints_kept_at_fractions_of_the_budget(sine_run: RunDir) -> None:
@@ -123,5 +207,5 @@ def test_a_seed_trained_twice_counts_once_in_the_curves(tmp_path: Path) -> None:
     time.sleep(1.1)  # run dirs are named by the second
     train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
     assert stopped.status() == "stopped"
-    (curve,) = collect_curves(RunDir.find(tmp_path))
+    (curve,) = collect_curves(RunDir.find(tmp_path), curve="eval")
     assert curve.n_seeds == 1 and list(curve.steps) == [128, 256]  # the finished run's evaluations

@@ -8,6 +8,7 @@ import torch
 
 from difo_cli import recipes
 from difo_cli.data import ObsSpace, load_demos
+from difo_cli.diffusion.unet2d import ConditionalUNet2D, center_crop, random_crop
 from difo_cli.envs.collect import EXPERTS
 from difo_cli.envs.registry import get_task, make_env
 from difo_cli.experiment import train
@@ -133,6 +134,10 @@ def test_every_discriminator_scores_pixel_transitions(name: str) -> None:
     assert torch.isfinite(loss) and stats
     grads = [p.grad for p in disc.parameters() if p.requires_grad]
     assert grads and all(g is not None for g in grads)
+    # the pixels reach the loss through every convolution (the condition encoder's included)
+    convs = {n: m for n, m in disc.named_modules() if isinstance(m, torch.nn.Conv2d)}
+    still = [n for n, m in convs.items() if m.weight.grad is None or not m.weight.grad.abs().sum() > 0]
+    assert convs and not still, still
     disc.eval()
     with torch.no_grad():
         assert disc.reward(obs, obs).shape == (4,)
@@ -148,3 +153,36 @@ def test_one_training_round_on_a_pixel_task(recipe: str, tmp_path: Path) -> None
     assert np.isfinite(rows[-1]["train/learned_reward_mean"])
     assert len(run.evals()) == 1 and np.isfinite(result.return_mean)
     assert run.checkpoint_file("last", "discriminator.pt").is_file()
+
+
+def small_unet(cond_shape: tuple[int, int, int] | None, crop: int = 0) -> ConditionalUNet2D:
+    return ConditionalUNet2D((1, 64, 64), cond_shape, (4, 8), 4, 1, 16, condition_crop=crop)
+
+
+def test_2d_denoiser_refuses_a_missing_or_unexpected_condition() -> None:
+    x, t, labels = torch.randn(2, 1, 64, 64), torch.tensor([0, 500]), torch.tensor([0, 1])
+    cond = torch.randn(2, 3, 64, 64)
+    conditional = small_unet((3, 64, 64), crop=4)
+    assert conditional(x, t, labels, cond).shape == x.shape
+    with pytest.raises(ValueError, match="built with a condition shape: pass cond"):
+        conditional(x, t, labels, None)
+    unconditional = small_unet(None)
+    assert unconditional(x, t, labels, None).shape == x.shape
+    with pytest.raises(ValueError, match="built without a condition shape: cond must be None"):
+        unconditional(x, t, labels, cond)
+
+
+def test_condition_crop_is_a_translation_of_each_image() -> None:
+    """difo's crop is a random shift (a fixed-size window at a per-image offset, never resized),
+    not the authors' RandomResizedCrop; centred when not random."""
+    x = torch.arange(2 * 3 * 8 * 8, dtype=torch.float32).view(2, 3, 8, 8).repeat(16, 1, 1, 1)
+    torch.manual_seed(0)
+    out = random_crop(x, 2)
+    assert out.shape == (32, 3, 6, 6)
+    offsets = set()
+    for image, crop in zip(x, out, strict=True):
+        (found,) = [(dy, dx) for dy in range(3) for dx in range(3)
+                    if torch.equal(crop, image[:, dy:dy + 6, dx:dx + 6])]
+        offsets.add(found)
+    assert len(offsets) > 1  # offsets are drawn per image
+    torch.testing.assert_close(center_crop(x, 2), x[..., 1:7, 1:7])

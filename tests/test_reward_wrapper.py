@@ -28,7 +28,8 @@ def test_terminal_observation_is_the_next_state_at_episode_ends() -> None:
     np.testing.assert_allclose(rewards, (terminal - first)[:, 0], atol=1e-6)  # not second − first
     assert not np.allclose(second, terminal)
     obs, nxt, terminals = venv.history.sample_obs_pairs(50)
-    assert venv.history.size() == 3 and torch.all(obs <= 1) and torch.all(nxt <= 1)
+    assert venv.history.size() == 3
+    torch.testing.assert_close(nxt, (obs + 0.2).clamp(0, 1))  # s' is the terminal obs, not the reset one
     assert torch.all(terminals == 1)
     venv.step_async(actions)
     venv.step_wait()
@@ -43,3 +44,4 @@ def test_history_keeps_only_the_latest_transitions() -> None:
     h.add(np.arange(6, dtype=np.float32)[:, None], np.arange(6, dtype=np.float32)[:, None] + 10,
           np.zeros(6, np.float32))
     assert h.size() == 4 and sorted(h.obs[:, 0].tolist()) == [2, 3, 4, 5]
+    np.testing.assert_array_equal(h.next_obs, h.obs + 10)  # each s' stays with its s

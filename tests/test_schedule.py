@@ -38,8 +38,10 @@ def test_add_noise_endpoints() -> None:
 
 
 def test_sample_timesteps_range() -> None:
+    torch.manual_seed(0)
     t = NoiseSchedule(1000).sample_timesteps(10_000, 250, 750, torch.device("cpu"))
-    assert t.min() >= 250 and t.max() < 750 and t.dtype == torch.long
+    # every value of [250, 750) is drawn (10,000 draws of 500 values miss one with p ≈ 1e-6), 750 never
+    assert t.min() == 250 and t.max() == 749 and len(t.unique()) == 500 and t.dtype == torch.long
 
 
 @pytest.mark.parametrize("n_steps", [None, 50])

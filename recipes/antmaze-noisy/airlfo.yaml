@@ -3,7 +3,7 @@
 # ReLU); 3M env steps (official notes §4.1), the paper's 100 demos.
 format_version: 1
 name: antmaze-noisy-airlfo
-task: antmaze-noisy
+task: antmaze-noisy   # paper AntMaze_UMaze-v4, 70-step demos; its Dense variant, 700 steps (authors')
 demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 100}
 method:
   name: airlfo

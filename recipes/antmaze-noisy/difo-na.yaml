@@ -4,12 +4,12 @@
 # (official notes §4.1), the paper's 100 demos.
 format_version: 1
 name: antmaze-noisy-difo-na
-task: antmaze-noisy
+task: antmaze-noisy   # paper AntMaze_UMaze-v4, 70-step demos; its Dense variant, 700 steps (authors')
 demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 100}
 method:
   name: difo-na
   pretrain_steps: 100000
-  disc_lr: 1.0e-3
+  disc_lr: 1.0e-4   # the paper's; the authors' configured lr (their command ran Adam's 1e-3)
   batch_size: 64
   normalize_reward: true
   emb_dim: 256

@@ -1,15 +1,16 @@
-# DIFO-Uncond (joint diffusion over (s, s'), BCE only, one logit scale of 1) on AntMaze with action
+# DIFO-Uncond (joint diffusion over (s, s'), BCE only, logit scale 1, reward λσ 10) on AntMaze with action
 # noise σ 0.5 (paper appendix); emb_dim 128 as DIFO's; policy [512]×3 (§5.1; SAC's ReLU); 3M env
 # steps (official notes §4.1), the paper's 100 demos.
 format_version: 1
 name: antmaze-noisy-difo-uncond
-task: antmaze-noisy
+task: antmaze-noisy   # paper AntMaze_UMaze-v4, 70-step demos; its Dense variant, 700 steps (authors')
 demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 100}
 method:
   name: difo-uncond
-  bce_weight: 1.0
-  mse_weight: 0.0
+  bce_weight: 1.0   # paper 0 with λ_MSE 1, against its own text ("only L_BCE"); the authors' 1 / 0
+  mse_weight: 0.0   # paper 1: the table swaps the pair (see bce_weight)
   logit_scale: 1
+  reward_logit_scale: 10   # the reward's λσ (the paper's λσ 10; logit_scale is its "Logit Scale" 1)
   emb_dim: 128
   units: [256, 256, 256]
   n_timesteps: 1000

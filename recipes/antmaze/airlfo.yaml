@@ -3,7 +3,7 @@
 # 100 demos.
 format_version: 1
 name: antmaze-airlfo
-task: antmaze
+task: antmaze   # paper AntMaze_UMaze-v4, 70-step demos; its Dense variant, 700 steps (authors')
 demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 100}
 method:
   name: airlfo

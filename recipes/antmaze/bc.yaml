@@ -1,16 +1,16 @@
 # BC on AntMaze — PRIVILEGED: reads the expert's actions (an upper-bound baseline, not LfO). Budget
-# in gradient batches (500k, appendix Table 7); l2 1.0e-3 (official notes §3.5, §5.3); eval.every
+# in gradient batches (500k, appendix Table 7); l2 1.0e-4 (the paper's; the authors' 1e-3, notes §3.5); eval.every
 # counts batches. Policy activation tanh (§5.1).
 format_version: 1
 name: antmaze-bc
-task: antmaze
+task: antmaze   # paper AntMaze_UMaze-v4, 70-step demos; its Dense variant, 700 steps (authors')
 demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 100}
 method:
   name: bc
   lr: 3.0e-4
   batch_size: 128
   ent_weight: 1.0e-3
-  l2_weight: 1.0e-3
+  l2_weight: 1.0e-4   # the paper's (the authors' AntMaze override was 1e-3)
 rl:
   algo: supervised
   net_arch: [512, 512, 512]

@@ -4,12 +4,12 @@
 # (§5.1).
 format_version: 1
 name: antmaze-bco
-task: antmaze
+task: antmaze   # paper AntMaze_UMaze-v4, 70-step demos; its Dense variant, 700 steps (authors')
 demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 100}
 method:
   name: bco
   alpha: 0.2
-  inverse_hidden: [64, 64]
+  inverse_hidden: [128, 128]   # the paper's commented-out row and the authors' config (their code built 64)
   inverse_lr: 1.0e-4
   inverse_batch_size: 32
   lr: 3.0e-4

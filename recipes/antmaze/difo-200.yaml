@@ -4,7 +4,7 @@
 # efficiency (paper Fig. 4): 200 of the 200 collected demos.
 format_version: 1
 name: antmaze-difo-200
-task: antmaze
+task: antmaze   # paper AntMaze_UMaze-v4, 70-step demos; its Dense variant, 700 steps (authors')
 demos: {dataset: difo/antmaze/expert.npz, n_trajectories: 200}
 method:
   name: difo

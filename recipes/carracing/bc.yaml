@@ -3,7 +3,7 @@
 # 500k batches (official notes §5.3; the authors' CarRacing override has a typo, so these defaults ran).
 format_version: 1
 name: carracing-bc
-task: carracing
+task: carracing   # paper CarRacing-v2, gone from gymnasium 1.x; its successor v3
 demos: {dataset: difo/carracing/expert.npz, n_trajectories: 1}
 method:
   name: bc

@@ -9,13 +9,14 @@
 # 3M env steps (official notes §4.1).
 format_version: 1
 name: carracing-difo-uncond
-task: carracing
+task: carracing   # paper CarRacing-v2, gone from gymnasium 1.x; its successor v3
 demos: {dataset: difo/carracing/expert.npz, n_trajectories: 1}
 method:
   name: difo-uncond
-  bce_weight: 1.0
-  mse_weight: 0.0
+  bce_weight: 1.0   # paper 0 with λ_MSE 1, against its own text ("only L_BCE"); the authors' 1 / 0
+  mse_weight: 0.0   # paper 1: the table swaps the pair (see bce_weight)
   logit_scale: 1
+  reward_logit_scale: 10   # the reward's λσ (the paper's λσ 10; logit_scale is its "Logit Scale" 1)
   n_timesteps: 1000
   reward_t_range: [250, 750]
   n_reward_samples: 1
@@ -23,7 +24,7 @@ method:
   unet_channels: [32, 64, 64, 64]
   unet_groups: 8
   disc_lr: 1.0e-4
-  batch_size: 16
+  batch_size: 16   # paper 64 (the state tasks' default); the authors' 16 for the CNN discriminator
   n_disc_updates_per_round: 64
 rl:
   algo: ppo
@@ -31,15 +32,15 @@ rl:
   n_envs: 8
   n_steps: 1024
   batch_size: 128
-  n_epochs: 10
+  n_epochs: 10   # paper 5 (its PPO table is the Door config); the authors' ppo_il_car ran 10
   gamma: 0.99
   gae_lambda: 0.95
-  clip_range: 0.2
+  clip_range: 0.2   # paper 0.001, evidently a typo (it would barely move the policy); the authors' 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.6
   net_arch: []
-  disc_buffer_size: 8192
+  disc_buffer_size: 8192   # paper 1M (the SAC replay size); the authors' ppo_il_car used one 8192 rollout
 budget: {env_steps: 3000000}
 eval: {every: 81920, episodes: 10}
 log_every: 8192

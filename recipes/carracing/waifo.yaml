@@ -8,15 +8,15 @@
 # 3M env steps (official notes §4.1).
 format_version: 1
 name: carracing-waifo
-task: carracing
+task: carracing   # paper CarRacing-v2, gone from gymnasium 1.x; its successor v3
 demos: {dataset: difo/carracing/expert.npz, n_trajectories: 1}
 method:
   name: waifo
-  hidden: [256, 256, 256]
+  hidden: [256, 256, 256]   # paper 128×5 (the state tasks' MLP); the authors' CnnRewardNet MLP after the conv trunk
   epsilon: 1.0e-3
   max_grad_norm: 1.0
   disc_lr: 1.0e-4
-  batch_size: 16
+  batch_size: 16   # paper 64 (the state tasks' default); the authors' 16 for the CNN discriminator
   n_disc_updates_per_round: 64
 rl:
   algo: ppo
@@ -24,15 +24,15 @@ rl:
   n_envs: 8
   n_steps: 1024
   batch_size: 128
-  n_epochs: 10
+  n_epochs: 10   # paper 5 (its PPO table is the Door config); the authors' ppo_il_car ran 10
   gamma: 0.99
   gae_lambda: 0.95
-  clip_range: 0.2
+  clip_range: 0.2   # paper 0.001, evidently a typo (it would barely move the policy); the authors' 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.6
   net_arch: []
-  disc_buffer_size: 8192
+  disc_buffer_size: 8192   # paper 1M (the SAC replay size); the authors' ppo_il_car used one 8192 rollout
 budget: {env_steps: 3000000}
 eval: {every: 81920, episodes: 10}
 log_every: 8192

@@ -5,7 +5,7 @@
 # [64, 64], tanh (§5.1).
 format_version: 1
 name: door-airlfo
-task: door
+task: door   # paper AdroitHandDoorCustom-v1 = AdroitHandDoor-v1 with success at 0.5 rad, as here
 demos: {dataset: difo/door/expert-v0, n_trajectories: 50}
 method:
   name: airlfo
@@ -16,7 +16,7 @@ method:
   batch_size: 64
   n_disc_updates_per_round: 8
 rl:
-  algo: ppo
+  algo: ppo   # paper SAC; the authors' Door ran PPO (ppo_il_door): the table's RL row swaps Door and Walker
   lr: 1.0e-4
   n_envs: 8
   n_steps: 256
@@ -24,12 +24,12 @@ rl:
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
-  clip_range: 0.2
+  clip_range: 0.2   # paper 0.001, evidently a typo (it would barely move the policy); the authors' 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.6
   net_arch: [64, 64]
-  disc_buffer_size: 10000
+  disc_buffer_size: 10000   # paper 1M (the SAC replay size); the authors' PPO Door used the last 10,000
 budget: {env_steps: 10000000}
 eval: {every: 20480, episodes: 20}
 log_every: 2048

@@ -3,7 +3,7 @@
 # [64, 64] tanh (§5.1). Budget in gradient batches; eval.every counts batches.
 format_version: 1
 name: door-bc
-task: door
+task: door   # paper AdroitHandDoorCustom-v1 = AdroitHandDoor-v1 with success at 0.5 rad, as here
 demos: {dataset: difo/door/expert-v0, n_trajectories: 50}
 method:
   name: bc

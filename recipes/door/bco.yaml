@@ -3,12 +3,12 @@
 # Policy [64, 64] tanh as the Door PPO policy (§5.1); 10M env steps (§4.1).
 format_version: 1
 name: door-bco
-task: door
+task: door   # paper AdroitHandDoorCustom-v1 = AdroitHandDoor-v1 with success at 0.5 rad, as here
 demos: {dataset: difo/door/expert-v0, n_trajectories: 50}
 method:
   name: bco
   alpha: 5.0
-  inverse_hidden: [64, 64]
+  inverse_hidden: [128, 128]   # the paper's commented-out row and the authors' config (their code built 64)
   inverse_lr: 1.0e-4
   inverse_batch_size: 32
   lr: 1.0e-4

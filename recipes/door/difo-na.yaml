@@ -1,4 +1,4 @@
-# DIFO-NA on AdroitDoor: expert-only diffusion pre-training (units [512]×4, emb 256, lr 1e-3),
+# DIFO-NA on AdroitDoor: expert-only diffusion pre-training (units [512]×4, emb 256, lr 1e-4),
 # frozen, reward −L_E with VecNormalize return scaling (official notes §3.6, §5.3).
 # Door backend (official notes §5.4, ppo_il_door): one PPO rollout of 8 envs × 256 steps (2048
 # transitions) per round, 5 epochs of minibatch 128, lr 1e-4; the discriminator takes 8 steps per
@@ -6,12 +6,12 @@
 # [64, 64], tanh (§5.1).
 format_version: 1
 name: door-difo-na
-task: door
+task: door   # paper AdroitHandDoorCustom-v1 = AdroitHandDoor-v1 with success at 0.5 rad, as here
 demos: {dataset: difo/door/expert-v0, n_trajectories: 50}
 method:
   name: difo-na
   pretrain_steps: 100000
-  disc_lr: 1.0e-3
+  disc_lr: 1.0e-4   # the paper's; the authors' configured lr (their command ran Adam's 1e-3)
   batch_size: 64
   normalize_reward: true
   emb_dim: 256
@@ -20,7 +20,7 @@ method:
   reward_t_range: [250, 750]
   n_reward_samples: 1
 rl:
-  algo: ppo
+  algo: ppo   # paper SAC; the authors' Door ran PPO (ppo_il_door): the table's RL row swaps Door and Walker
   lr: 1.0e-4
   n_envs: 8
   n_steps: 256
@@ -28,12 +28,12 @@ rl:
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
-  clip_range: 0.2
+  clip_range: 0.2   # paper 0.001, evidently a typo (it would barely move the policy); the authors' 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.6
   net_arch: [64, 64]
-  disc_buffer_size: 10000
+  disc_buffer_size: 10000   # paper 1M (the SAC replay size); the authors' PPO Door used the last 10,000
 budget: {env_steps: 10000000}
 eval: {every: 20480, episodes: 20}
 log_every: 2048

@@ -1,16 +1,16 @@
-# DIFO on AdroitDoor (AdroitHandDoor-v1) with the authors' Door settings (official notes §5.2:
-# λ_BCE 0.01, emb_dim 128, U-Net [256]×3).
+# DIFO on AdroitDoor (AdroitHandDoor-v1): λ_BCE 0.001 (the paper's table; the authors' exp_config
+# had 0.01, official notes §5.2), emb_dim 128, U-Net [256]×3.
 # Door backend (official notes §5.4, ppo_il_door): one PPO rollout of 8 envs × 256 steps (2048
 # transitions) per round, 5 epochs of minibatch 128, lr 1e-4; the discriminator takes 8 steps per
 # round from the last 10,000 agent transitions. 10M env steps (official notes §4.1). Policy
 # [64, 64], tanh (§5.1).
 format_version: 1
 name: door-difo
-task: door
+task: door   # paper AdroitHandDoorCustom-v1 = AdroitHandDoor-v1 with success at 0.5 rad, as here
 demos: {dataset: difo/door/expert-v0, n_trajectories: 50}
 method:
   name: difo
-  bce_weight: 0.01
+  bce_weight: 0.001   # the paper's (the authors' exp_config had 0.01)
   mse_weight: 1.0
   logit_scale: 10
   emb_dim: 128
@@ -23,7 +23,7 @@ method:
   batch_size: 64
   n_disc_updates_per_round: 8
 rl:
-  algo: ppo
+  algo: ppo   # paper SAC; the authors' Door ran PPO (ppo_il_door): the table's RL row swaps Door and Walker
   lr: 1.0e-4
   n_envs: 8
   n_steps: 256
@@ -31,12 +31,12 @@ rl:
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
-  clip_range: 0.2
+  clip_range: 0.2   # paper 0.001, evidently a typo (it would barely move the policy); the authors' 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.6
   net_arch: [64, 64]
-  disc_buffer_size: 10000
+  disc_buffer_size: 10000   # paper 1M (the SAC replay size); the authors' PPO Door used the last 10,000
 budget: {env_steps: 10000000}
 eval: {every: 20480, episodes: 20}
 log_every: 2048

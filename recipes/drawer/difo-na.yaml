@@ -1,6 +1,6 @@
 # DIFO-NA on Meta-World CloseDrawer (pixels).
 # DIFO-NA with the authors' large 2D U-Net for CarRacing (official notes §1.8): channels
-# (16, 16, 32, 32), state encoding 64; 100k expert-only pre-training steps, lr 1e-3, batch 64, reward
+# (16, 16, 32, 32), state encoding 64; 100k expert-only pre-training steps, lr 1e-4, batch 64, reward
 # −L_E normalised by VecNormalize (§3.6).
 # Backend (official notes §5.4, ppo_il_car; the authors' Meta-World config is the same): one PPO
 # rollout of 8 envs × 1024 steps (8192 transitions) per round, 10 epochs of minibatch 128, lr 1e-4;
@@ -14,7 +14,7 @@ demos: {dataset: difo/drawer/expert.npz, n_trajectories: 1}
 method:
   name: difo-na
   pretrain_steps: 100000
-  disc_lr: 1.0e-3
+  disc_lr: 1.0e-4   # the paper's; the authors' configured lr (their command ran Adam's 1e-3)
   batch_size: 64
   normalize_reward: true
   n_timesteps: 1000
@@ -30,10 +30,10 @@ rl:
   n_envs: 8
   n_steps: 1024
   batch_size: 128
-  n_epochs: 10
+  n_epochs: 10   # paper 5 (its PPO table is the Door config); the authors' ppo_il_car ran 10
   gamma: 0.99
   gae_lambda: 0.95
-  clip_range: 0.2
+  clip_range: 0.2   # paper 0.001, evidently a typo (it would barely move the policy); the authors' 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.6

@@ -13,9 +13,10 @@ task: drawer
 demos: {dataset: difo/drawer/expert.npz, n_trajectories: 1}
 method:
   name: difo-uncond
-  bce_weight: 1.0
-  mse_weight: 0.0
+  bce_weight: 1.0   # paper 0 with λ_MSE 1, against its own text ("only L_BCE"); the authors' 1 / 0
+  mse_weight: 0.0   # paper 1: the table swaps the pair (see bce_weight)
   logit_scale: 1
+  reward_logit_scale: 10   # the reward's λσ (the paper's λσ 10; logit_scale is its "Logit Scale" 1)
   n_timesteps: 1000
   reward_t_range: [250, 750]
   n_reward_samples: 1
@@ -31,10 +32,10 @@ rl:
   n_envs: 8
   n_steps: 1024
   batch_size: 128
-  n_epochs: 10
+  n_epochs: 10   # paper 5 (its PPO table is the Door config); the authors' ppo_il_car ran 10
   gamma: 0.99
   gae_lambda: 0.95
-  clip_range: 0.2
+  clip_range: 0.2   # paper 0.001, evidently a typo (it would barely move the policy); the authors' 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.6

@@ -24,10 +24,10 @@ rl:
   n_envs: 8
   n_steps: 1024
   batch_size: 128
-  n_epochs: 10
+  n_epochs: 10   # paper 5 (its PPO table is the Door config); the authors' ppo_il_car ran 10
   gamma: 0.99
   gae_lambda: 0.95
-  clip_range: 0.2
+  clip_range: 0.2   # paper 0.001, evidently a typo (it would barely move the policy); the authors' 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.6

@@ -3,7 +3,7 @@
 # §3.5, §5.3). tanh: the authors' FetchPush policy config sets no activation (SB3's default).
 format_version: 1
 name: fetchpush-bc
-task: fetchpush
+task: fetchpush   # paper FetchPush-v2, gone from gymnasium-robotics 1.4; FetchPushDense-v4, same task
 demos: {dataset: difo/fetchpush/expert-v0, n_trajectories: 50}
 method:
   name: bc

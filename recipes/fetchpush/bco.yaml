@@ -3,12 +3,12 @@
 # tanh: the authors' FetchPush policy config sets no activation (SB3 ActorCriticPolicy's default).
 format_version: 1
 name: fetchpush-bco
-task: fetchpush
+task: fetchpush   # paper FetchPush-v2, gone from gymnasium-robotics 1.4; FetchPushDense-v4, same task
 demos: {dataset: difo/fetchpush/expert-v0, n_trajectories: 50}
 method:
   name: bco
   alpha: 1.0
-  inverse_hidden: [64, 64]
+  inverse_hidden: [128, 128]   # the paper's commented-out row and the authors' config (their code built 64)
   inverse_lr: 1.0e-4
   inverse_batch_size: 32
   lr: 3.0e-4

@@ -1,14 +1,15 @@
-# DIFO-Uncond (joint diffusion over (s, s'), BCE only, one logit scale of 1) on FetchPush; emb_dim
+# DIFO-Uncond (joint diffusion over (s, s'), BCE only, logit scale 1, reward λσ 10) on FetchPush; emb_dim
 # 128 as the paper's appendix table (the authors' code uses 4·2D = 248), 1.5M env steps.
 format_version: 1
 name: fetchpush-difo-uncond
-task: fetchpush
+task: fetchpush   # paper FetchPush-v2, gone from gymnasium-robotics 1.4; FetchPushDense-v4, same task
 demos: {dataset: difo/fetchpush/expert-v0, n_trajectories: 50}
 method:
   name: difo-uncond
-  bce_weight: 1.0
-  mse_weight: 0.0
+  bce_weight: 1.0   # paper 0 with λ_MSE 1, against its own text ("only L_BCE"); the authors' 1 / 0
+  mse_weight: 0.0   # paper 1: the table swaps the pair (see bce_weight)
   logit_scale: 1
+  reward_logit_scale: 10   # the reward's λσ (the paper's λσ 10; logit_scale is its "Logit Scale" 1)
   emb_dim: 128
   units: [256, 256, 256]
   n_timesteps: 1000

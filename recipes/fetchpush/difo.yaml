@@ -1,15 +1,15 @@
-# DIFO on FetchPush with the authors' tuned settings (official notes §5.2: λ_BCE 0.1, emb_dim 256;
-# the paper's appendix table lists 0.01 and 128 for FetchPush) and the paper's 1.5M env steps.
+# DIFO on FetchPush with the paper's settings: λ_BCE 0.01, emb_dim 128 (the appendix table; the
+# authors' exp_config had 0.1 and 256, official notes §5.2) and the paper's 1.5M env steps.
 format_version: 1
 name: fetchpush-difo
-task: fetchpush
+task: fetchpush   # paper FetchPush-v2, gone from gymnasium-robotics 1.4; FetchPushDense-v4, same task
 demos: {dataset: difo/fetchpush/expert-v0, n_trajectories: 50}
 method:
   name: difo
-  bce_weight: 0.1
+  bce_weight: 0.01   # the paper's (the authors' exp_config had 0.1)
   mse_weight: 1.0
   logit_scale: 10
-  emb_dim: 256
+  emb_dim: 128   # the paper's (the authors' exp_config had 256)
   units: [256, 256, 256]
   n_timesteps: 1000
   reward_t_range: [250, 750]

@@ -2,7 +2,7 @@
 # FetchPush override), 1.5M env steps.
 format_version: 1
 name: fetchpush-gaifo
-task: fetchpush
+task: fetchpush   # paper FetchPush-v2, gone from gymnasium-robotics 1.4; FetchPushDense-v4, same task
 demos: {dataset: difo/fetchpush/expert-v0, n_trajectories: 50}
 method:
   name: gaifo

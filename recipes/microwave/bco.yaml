@@ -8,7 +8,7 @@ demos: {dataset: difo/microwave/expert-v0, n_trajectories: 5}
 method:
   name: bco
   alpha: 5.0
-  inverse_hidden: [64, 64]
+  inverse_hidden: [128, 128]   # the paper's commented-out row and the authors' config (their code built 64)
   inverse_lr: 1.0e-4
   inverse_batch_size: 32
   lr: 1.0e-4

@@ -1,4 +1,4 @@
-# DIFO-NA on OpenMicrowave: expert-only diffusion pre-training (units [512]×4, emb 256, lr 1e-3),
+# DIFO-NA on OpenMicrowave: expert-only diffusion pre-training (units [512]×4, emb 256, lr 1e-4),
 # frozen, reward −L_E with VecNormalize return scaling (official notes §3.6, §5.3).
 # Kitchen backend (official notes §5.4, ppo_il_car): one PPO rollout of 8 envs × 1024 steps
 # (8192 transitions) per round, 10 epochs of minibatch 128, lr 1e-4; the discriminator takes
@@ -11,7 +11,7 @@ demos: {dataset: difo/microwave/expert-v0, n_trajectories: 5}
 method:
   name: difo-na
   pretrain_steps: 100000
-  disc_lr: 1.0e-3
+  disc_lr: 1.0e-4   # the paper's; the authors' configured lr (their command ran Adam's 1e-3)
   batch_size: 64
   normalize_reward: true
   emb_dim: 256
@@ -25,10 +25,10 @@ rl:
   n_envs: 8
   n_steps: 1024
   batch_size: 128
-  n_epochs: 10
+  n_epochs: 10   # paper 5 (its PPO table is the Door config); the authors' ppo_il_car ran 10
   gamma: 0.99
   gae_lambda: 0.95
-  clip_range: 0.2
+  clip_range: 0.2   # paper 0.001, evidently a typo (it would barely move the policy); the authors' 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.6

@@ -2,7 +2,7 @@
 # Budget in gradient batches; eval.every counts batches (official notes §3.5, §5.3).
 format_version: 1
 name: pointmaze-umaze-bc
-task: pointmaze-umaze
+task: pointmaze-umaze   # paper PointMaze (medium, 600 steps); this is its CPU-sized U-maze (300)
 demos: {dataset: difo/pointmaze-umaze/expert-v0, n_trajectories: 60}
 method:
   name: bc

@@ -2,12 +2,12 @@
 # (official notes §3.4, §5.3; α 0.01). State-only: expert actions are never read.
 format_version: 1
 name: pointmaze-umaze-bco
-task: pointmaze-umaze
+task: pointmaze-umaze   # paper PointMaze (medium, 600 steps); this is its CPU-sized U-maze (300)
 demos: {dataset: difo/pointmaze-umaze/expert-v0, n_trajectories: 60}
 method:
   name: bco
   alpha: 0.01
-  inverse_hidden: [64, 64]
+  inverse_hidden: [128, 128]   # the paper's commented-out row and the authors' config (their code built 64)
   inverse_lr: 1.0e-4
   inverse_batch_size: 32
   lr: 3.0e-4
@@ -19,7 +19,7 @@ rl:
   net_arch: [256, 256, 256]
   activation: relu
   n_envs: 8
-budget: {env_steps: 300000}
+budget: {env_steps: 300000}   # paper 1M on PointMaze; this CPU-sized variant trains 300k
 eval: {every: 10000, episodes: 20}
 seeds: [0, 1, 2, 3, 4]
 device: auto

@@ -2,12 +2,12 @@
 # return scaling, then SAC with SB3's 1 gradient step per env step (official notes §3.6, §5.3).
 format_version: 1
 name: pointmaze-umaze-difo-na
-task: pointmaze-umaze
+task: pointmaze-umaze   # paper PointMaze (medium, 600 steps); this is its CPU-sized U-maze (300)
 demos: {dataset: difo/pointmaze-umaze/expert-v0, n_trajectories: 60}
 method:
   name: difo-na
   pretrain_steps: 100000
-  disc_lr: 1.0e-3
+  disc_lr: 1.0e-4   # the paper's; the authors' configured lr (their command ran Adam's 1e-3)
   batch_size: 64
   normalize_reward: true
   emb_dim: 128
@@ -27,7 +27,7 @@ rl:
   n_envs: 8
   train_freq: 1
   gradient_steps: 1
-budget: {env_steps: 300000}
+budget: {env_steps: 300000}   # paper 1M on PointMaze; this CPU-sized variant trains 300k
 eval: {every: 10000, episodes: 20}
 seeds: [0, 1, 2, 3, 4]
 device: auto

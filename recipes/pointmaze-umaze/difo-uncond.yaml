@@ -1,13 +1,14 @@
-# DIFO-Uncond (joint diffusion over (s, s'), BCE only, one logit scale of 1) on pointmaze-umaze, the paper's settings.
+# DIFO-Uncond (joint diffusion over (s, s'), BCE only, logit scale 1, reward λσ 10) on pointmaze-umaze, the paper's settings.
 format_version: 1
 name: pointmaze-umaze-difo-uncond
-task: pointmaze-umaze
+task: pointmaze-umaze   # paper PointMaze (medium, 600 steps); this is its CPU-sized U-maze (300)
 demos: {dataset: difo/pointmaze-umaze/expert-v0, n_trajectories: 60}
 method:
   name: difo-uncond
-  bce_weight: 1.0
-  mse_weight: 0.0
+  bce_weight: 1.0   # paper 0 with λ_MSE 1, against its own text ("only L_BCE"); the authors' 1 / 0
+  mse_weight: 0.0   # paper 1: the table swaps the pair (see bce_weight)
   logit_scale: 1
+  reward_logit_scale: 10   # the reward's λσ (the paper's λσ 10; logit_scale is its "Logit Scale" 1)
   emb_dim: 128
   units: [256, 256, 256]
   n_timesteps: 1000
@@ -29,7 +30,7 @@ rl:
   n_envs: 8
   train_freq: 8
   gradient_steps: 8
-budget: {env_steps: 300000}
+budget: {env_steps: 300000}   # paper 1M on PointMaze; this CPU-sized variant trains 300k
 eval: {every: 10000, episodes: 20}
 seeds: [0, 1, 2, 3, 4]
 device: auto

@@ -1,7 +1,7 @@
 # WAIfO on PointMaze U-maze (CPU-sized variant), the paper's PointMaze settings.
 format_version: 1
 name: pointmaze-umaze-waifo
-task: pointmaze-umaze
+task: pointmaze-umaze   # paper PointMaze (medium, 600 steps); this is its CPU-sized U-maze (300)
 demos: {dataset: difo/pointmaze-umaze/expert-v0, n_trajectories: 60}
 method:
   name: waifo
@@ -23,7 +23,7 @@ rl:
   n_envs: 8
   train_freq: 8
   gradient_steps: 8
-budget: {env_steps: 300000}
+budget: {env_steps: 300000}   # paper 1M on PointMaze; this CPU-sized variant trains 300k
 eval: {every: 10000, episodes: 20}
 seeds: [0, 1, 2, 3, 4]
 device: auto

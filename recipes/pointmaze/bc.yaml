@@ -2,7 +2,7 @@
 # Budget in gradient batches; eval.every counts batches (official notes §3.5, §5.3).
 format_version: 1
 name: pointmaze-bc
-task: pointmaze
+task: pointmaze   # paper PointMaze_Medium-v3; its Dense variant (the reward is only logged)
 demos: {dataset: difo/pointmaze/expert-v0, n_trajectories: 60}
 method:
   name: bc

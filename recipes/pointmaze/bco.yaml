@@ -2,12 +2,12 @@
 # (official notes §3.4, §5.3; α 0.01). State-only: expert actions are never read.
 format_version: 1
 name: pointmaze-bco
-task: pointmaze
+task: pointmaze   # paper PointMaze_Medium-v3; its Dense variant (the reward is only logged)
 demos: {dataset: difo/pointmaze/expert-v0, n_trajectories: 60}
 method:
   name: bco
   alpha: 0.01
-  inverse_hidden: [64, 64]
+  inverse_hidden: [128, 128]   # the paper's commented-out row and the authors' config (their code built 64)
   inverse_lr: 1.0e-4
   inverse_batch_size: 32
   lr: 3.0e-4

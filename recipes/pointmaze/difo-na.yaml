@@ -2,12 +2,12 @@
 # return scaling, then SAC with SB3's 1 gradient step per env step (official notes §3.6, §5.3).
 format_version: 1
 name: pointmaze-difo-na
-task: pointmaze
+task: pointmaze   # paper PointMaze_Medium-v3; its Dense variant (the reward is only logged)
 demos: {dataset: difo/pointmaze/expert-v0, n_trajectories: 60}
 method:
   name: difo-na
   pretrain_steps: 100000
-  disc_lr: 1.0e-3
+  disc_lr: 1.0e-4   # the paper's; the authors' configured lr (their command ran Adam's 1e-3)
   batch_size: 64
   normalize_reward: true
   emb_dim: 128

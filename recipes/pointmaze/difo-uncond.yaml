@@ -1,13 +1,14 @@
-# DIFO-Uncond (joint diffusion over (s, s'), BCE only, one logit scale of 1) on pointmaze, the paper's settings.
+# DIFO-Uncond (joint diffusion over (s, s'), BCE only, logit scale 1, reward λσ 10) on pointmaze, the paper's settings.
 format_version: 1
 name: pointmaze-difo-uncond
-task: pointmaze
+task: pointmaze   # paper PointMaze_Medium-v3; its Dense variant (the reward is only logged)
 demos: {dataset: difo/pointmaze/expert-v0, n_trajectories: 60}
 method:
   name: difo-uncond
-  bce_weight: 1.0
-  mse_weight: 0.0
+  bce_weight: 1.0   # paper 0 with λ_MSE 1, against its own text ("only L_BCE"); the authors' 1 / 0
+  mse_weight: 0.0   # paper 1: the table swaps the pair (see bce_weight)
   logit_scale: 1
+  reward_logit_scale: 10   # the reward's λσ (the paper's λσ 10; logit_scale is its "Logit Scale" 1)
   emb_dim: 128
   units: [256, 256, 256]
   n_timesteps: 1000

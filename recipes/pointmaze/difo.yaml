@@ -1,7 +1,7 @@
 # DIFO on PointMaze Medium with the paper's settings (appendix Table 7, official notes §5.2).
 format_version: 1
 name: pointmaze-difo
-task: pointmaze
+task: pointmaze   # paper PointMaze_Medium-v3; its Dense variant (the reward is only logged)
 demos: {dataset: difo/pointmaze/expert-v0, n_trajectories: 60}
 method:
   name: difo

@@ -14,7 +14,7 @@ method:
   n_disc_updates_per_round: 32
 rl:
   algo: sac
-  lr: 1.0e-3
+  lr: 1.0e-3   # paper 3e-4 (its RL table, for the benchmark tasks); this toy learns in 64k steps with 1e-3
   batch_size: 256
   gamma: 0.99
   net_arch: [64, 64]

@@ -5,9 +5,10 @@ task: sine
 demos: {dataset: difo/sine/expert.npz}
 method:
   name: difo-uncond
-  bce_weight: 1.0
-  mse_weight: 0.0
+  bce_weight: 1.0   # paper 0 with λ_MSE 1, against its own text ("only L_BCE"); the authors' 1 / 0
+  mse_weight: 0.0   # paper 1: the table swaps the pair (see bce_weight)
   logit_scale: 1
+  reward_logit_scale: 10   # the reward's λσ (the paper's λσ 10; logit_scale is its "Logit Scale" 1)
   emb_dim: 32
   units: [64, 64]
   reward_t_range: [0, 250]
@@ -17,7 +18,7 @@ method:
   n_disc_updates_per_round: 32
 rl:
   algo: sac
-  lr: 1.0e-3
+  lr: 1.0e-3   # paper 3e-4 (its RL table, for the benchmark tasks); this toy learns in 64k steps with 1e-3
   batch_size: 256
   gamma: 0.99
   net_arch: [64, 64]

@@ -1,20 +1,20 @@
-# AIRLfO on Walker (official notes §3, §5.3): discriminator [128]×5, discriminator lr 1e-5 on Walker
-# (official notes §5.3; the paper's table lists 1e-4 for AIRLfO); policy [512]×3 ReLU (§5.1); 5M env
+# AIRLfO on Walker (official notes §3, §5.3): discriminator [128]×5, discriminator lr 1e-4 (the paper's
+# table; the authors' config had 1e-5 on Walker, official notes §5.3); policy [512]×3 ReLU (§5.1); 5M env
 # steps (official notes §4.1).
 format_version: 1
 name: walker-airlfo
-task: walker
+task: walker   # paper Walker2d-v4; Walker2d-v5, the shipped demo's (tests/paper_hyperparameters.yaml)
 demos: {dataset: difo/walker/expert-v0, n_trajectories: 1}
 method:
   name: airlfo
   hidden: [128, 128, 128, 128, 128]
   potential_hidden: [128, 128]
   gamma: 0.99
-  disc_lr: 1.0e-5
+  disc_lr: 1.0e-4   # the paper's (the authors' config had 1e-5 on Walker)
   batch_size: 64
   n_disc_updates_per_round: 8
 rl:
-  algo: sac
+  algo: sac   # paper PPO; the authors' Walker ran SAC (sac_il): the table's RL row swaps Door and Walker
   lr: 3.0e-4
   batch_size: 256
   gamma: 0.99

@@ -4,7 +4,7 @@
 # State-only: expert actions are never read. Policy activation relu (§5.1).
 format_version: 1
 name: walker-bco
-task: walker
+task: walker   # paper Walker2d-v4; Walker2d-v5, the shipped demo's (tests/paper_hyperparameters.yaml)
 demos: {dataset: difo/walker/expert-v0, n_trajectories: 1}
 method:
   name: bco

@@ -3,12 +3,12 @@
 # emb_dim 256); policy [512]×3 ReLU (§5.1); 5M env steps (official notes §4.1).
 format_version: 1
 name: walker-difo-na
-task: walker
+task: walker   # paper Walker2d-v4; Walker2d-v5, the shipped demo's (tests/paper_hyperparameters.yaml)
 demos: {dataset: difo/walker/expert-v0, n_trajectories: 1}
 method:
   name: difo-na
   pretrain_steps: 100000
-  disc_lr: 1.0e-3
+  disc_lr: 1.0e-4   # the paper's; the authors' configured lr (their command ran Adam's 1e-3)
   batch_size: 64
   normalize_reward: true
   emb_dim: 256
@@ -17,7 +17,7 @@ method:
   reward_t_range: [250, 750]
   n_reward_samples: 1
 rl:
-  algo: sac
+  algo: sac   # paper PPO; the authors' Walker ran SAC (sac_il): the table's RL row swaps Door and Walker
   lr: 3.0e-4
   batch_size: 256
   gamma: 0.99

@@ -1,15 +1,16 @@
-# DIFO-Uncond (joint diffusion over (s, s'), BCE only, one logit scale of 1) on Walker; emb_dim 32
-# as DIFO's; policy [512]×3 ReLU (§5.1); 5M env steps (official notes §4.1).
+# DIFO-Uncond (joint diffusion over (s, s'), BCE only, logit scale 1, reward λσ 10) on Walker;
+# emb_dim 128 (the paper's table); policy [512]×3 ReLU (§5.1); 5M env steps (official notes §4.1).
 format_version: 1
 name: walker-difo-uncond
-task: walker
+task: walker   # paper Walker2d-v4; Walker2d-v5, the shipped demo's (tests/paper_hyperparameters.yaml)
 demos: {dataset: difo/walker/expert-v0, n_trajectories: 1}
 method:
   name: difo-uncond
-  bce_weight: 1.0
-  mse_weight: 0.0
+  bce_weight: 1.0   # paper 0 with λ_MSE 1, against its own text ("only L_BCE"); the authors' 1 / 0
+  mse_weight: 0.0   # paper 1: the table swaps the pair (see bce_weight)
   logit_scale: 1
-  emb_dim: 32
+  reward_logit_scale: 10   # the reward's λσ (the paper's λσ 10; logit_scale is its "Logit Scale" 1)
+  emb_dim: 128   # the paper's (DIFO's Walker uses 32)
   units: [256, 256, 256]
   n_timesteps: 1000
   reward_t_range: [250, 750]
@@ -19,7 +20,7 @@ method:
   batch_size: 64
   n_disc_updates_per_round: 8
 rl:
-  algo: sac
+  algo: sac   # paper PPO; the authors' Walker ran SAC (sac_il): the table's RL row swaps Door and Walker
   lr: 3.0e-4
   batch_size: 256
   gamma: 0.99

@@ -3,7 +3,7 @@
 # [512]×3 ReLU (§5.1); 5M env steps (official notes §4.1).
 format_version: 1
 name: walker-difo
-task: walker
+task: walker   # paper Walker2d-v4; Walker2d-v5, the shipped demo's (tests/paper_hyperparameters.yaml)
 demos: {dataset: difo/walker/expert-v0, n_trajectories: 1}
 method:
   name: difo
@@ -20,7 +20,7 @@ method:
   batch_size: 64
   n_disc_updates_per_round: 8
 rl:
-  algo: sac
+  algo: sac   # paper PPO; the authors' Walker ran SAC (sac_il): the table's RL row swaps Door and Walker
   lr: 3.0e-4
   batch_size: 256
   gamma: 0.99

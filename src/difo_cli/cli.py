@@ -445,21 +445,30 @@ def runs_(
 def eval_(
     run_dir: Annotated[Path, typer.Argument(help="A run directory, or a folder of runs (all seeds).")],
     episodes: Annotated[int, typer.Option(help="Episodes per run.")] = 50,
-    checkpoint: Annotated[str, typer.Option(help="best or last.")] = "best",
-    deterministic: Annotated[bool, typer.Option(help="Deterministic actions.")] = True,
+    checkpoint: Annotated[str, typer.Option(help=(
+        "last (the policy at the end of training) or best (the checkpoint with the highest "
+        "ground-truth evaluation during training: oracle-selected, not a learner's choice)."))] = "last",
+    deterministic: Annotated[bool, typer.Option(
+        "--deterministic/--stochastic",
+        help="Deterministic (mean) actions, or actions sampled from the policy as in training.")] = True,
     seed: Annotated[int, typer.Option(help="Seed of the evaluation envs.")] = 12345,
     video: Annotated[bool, typer.Option(help="Also write mp4s to <run>/videos/ (MUJOCO_GL=egl).")] = False,
     video_episodes: Annotated[int, typer.Option(help="Episodes per run to record with --video.")] = 1,
 ) -> None:
-    """Reload runs from a checkpoint and report return and success."""
+    """Reload runs from a checkpoint (default: last) and report return and success."""
     with _user_errors():
         from difo_cli.experiment import evaluate_run, record_run_videos
         from difo_cli.runs import RunDir
 
         if checkpoint not in ("best", "last"):
-            raise DifoError(f"--checkpoint {checkpoint!r}: choose 'best' or 'last'")
+            raise DifoError(f"--checkpoint {checkpoint!r}: choose 'last' or 'best'")
         if video and video_episodes < 1:
             raise DifoError(f"--video-episodes {video_episodes}: give at least 1")
+        chosen = (" (oracle: selected by ground-truth evaluation during training)"
+                  if checkpoint == "best" else " (end of training)")
+        console.print(f"checkpoint '{checkpoint}'{chosen}; "
+                      f"{'deterministic' if deterministic else 'stochastic'} actions; "
+                      f"{episodes} episodes per run, env seed {seed}", highlight=False, soft_wrap=True)
         results = []
         for run in RunDir.find(run_dir):
             result = evaluate_run(run, episodes, checkpoint, deterministic, seed)
@@ -467,13 +476,15 @@ def eval_(
             if video:
                 for path in record_run_videos(run, checkpoint, video_episodes, deterministic, seed):
                     console.print(f"video → {path}")
-        _print_results(results, f"evaluation of '{checkpoint}' checkpoints")
+        _print_results(results, f"evaluation of '{checkpoint}' checkpoints, "
+                                f"{'deterministic' if deterministic else 'stochastic'} actions")
 
 
 @app.command()
 def generate(
     run_dir: Annotated[Path, typer.Argument(help="A DIFO run directory.")],
-    checkpoint: Annotated[str, typer.Option(help="best or last.")] = "best",
+    checkpoint: Annotated[str, typer.Option(
+        help="last (end of training) or best (oracle: chosen by ground-truth evaluation).")] = "last",
     trajectories: Annotated[int, typer.Option(help="Trajectories to generate (vector tasks).")] = 4,
     length: Annotated[int | None, typer.Option(help="Steps per trajectory (default: horizon).")] = None,
     denoising_steps: Annotated[int | None, typer.Option(
@@ -505,27 +516,45 @@ def plot(
         help="Recipe key with one panel per value, e.g. demos.n_trajectories (Fig. 4).")] = "task",
     label: Annotated[str | None, typer.Option(
         help="Recipe key naming the curves, e.g. method.name (default: the recipe name).")] = None,
+    curve: Annotated[str, typer.Option(
+        help="train: the training episodes' success or return from metrics.jsonl (last 100 "
+             "stochastic episodes; the paper's curves; BC, which has none, falls back to eval.csv "
+             "and says so); eval: the deterministic evaluations in eval.csv.")] = "train",
 ) -> None:
     """Learning curves (Fig. 3/4 layout): one panel per task, mean ± std over seeds per recipe,
-    the expert dashed; plus a table of final and best evaluations."""
+    the expert dashed; plus a table of final values (the headline) and oracle best values (max
+    over time, chosen by the ground-truth metric)."""
     with _user_errors():
         import glob
 
-        from difo_cli.curves import Metric, collect_curves, summary_table
+        from difo_cli.curves import Metric, Source, collect_curves, summary_table
         from difo_cli.files import atomic_write_bytes
         from difo_cli.plots import plot_learning_curves
         from difo_cli.runs import RunDir
 
         if metric not in ("auto", "success", "return"):
             raise DifoError(f"--metric {metric!r}: choose success, return or auto")
+        if curve not in ("train", "eval"):
+            raise DifoError(f"--curve {curve!r}: choose train (training episodes) or eval (eval.csv)")
         paths = [Path(p) for pattern in runs_or_globs for p in (sorted(glob.glob(pattern)) or [pattern])]
         runs = {run.path.resolve(): run for p in paths for run in RunDir.find(p)}
-        curves = collect_curves(list(runs.values()), cast("Metric", metric), panels, label)
+        curves = collect_curves(list(runs.values()), cast("Metric", metric), panels, label,
+                                cast("Source", curve))
         titles = plot_learning_curves(curves, out, "" if panels == "task" else f"{panels} = ")
         markdown, table_csv = summary_table(curves)
         atomic_write_bytes(out.with_suffix(".md"), markdown.encode())
         atomic_write_bytes(out.with_suffix(".csv"), table_csv.encode())
         console.print(markdown, highlight=False, markup=False, soft_wrap=True)
+        console.print("curves from " + ("the training episodes (metrics.jsonl: the last 100 stochastic "
+                      "training episodes, the paper's curves)" if curve == "train" else
+                      "eval.csv (deterministic evaluation episodes on a separate env)")
+                      + "; best = oracle: the maximum over time of the ground-truth metric",
+                      highlight=False, soft_wrap=True)
+        for c in curves:
+            if c.fallback:
+                console.print(f"note: {c.panel} / {c.label} has no training episodes (BC trains on "
+                              "batches): drawn from eval.csv, marked in the legend and table",
+                              highlight=False, soft_wrap=True)
         console.print(f"{len(runs)} runs, panels: {', '.join(titles)} → {out}.png, .pdf, .md, .csv")
 
 
@@ -533,7 +562,8 @@ def plot(
 def plot_reward(
     run_dirs: Annotated[list[Path], typer.Argument(help="Runs on a 1-D task (DIFO, GAIfO, ...).")],
     out: Annotated[Path, typer.Option(help="Figure to write.")] = Path("reward.png"),
-    checkpoint: Annotated[str, typer.Option(help="best or last.")] = "best",
+    checkpoint: Annotated[str, typer.Option(
+        help="last (end of training) or best (oracle: chosen by ground-truth evaluation).")] = "last",
     grid: Annotated[int, typer.Option(help="Grid points per axis.")] = 200,
     samples: Annotated[int, typer.Option(help="Reward draws averaged per grid point.")] = 8,
     seed: Annotated[int, typer.Option(help="Seed of the reward's noise draws.")] = 0,
@@ -561,7 +591,8 @@ def reward_stability(
     repeats: Annotated[int, typer.Option(help="Reward computations per transition.")] = 500,
     transitions: Annotated[int, typer.Option(help="Expert transitions averaged over.")] = 4096,
     checkpoint: Annotated[str, typer.Option(
-        help="best, last, or at-20pct … at-80pct (checkpoint.at_fractions).")] = "best",
+        help="last, best (oracle: chosen by ground-truth evaluation), or at-20pct … at-80pct "
+             "(checkpoint.at_fractions).")] = "last",
     seed: Annotated[int, typer.Option(help="Seed of the noise draws.")] = 0,
     datasets: DatasetsOpt = Path("datasets"),
 ) -> None:

@@ -91,23 +91,31 @@ def plot_reward(npzs: list[Path], out: Path) -> list[str]:
 def plot_learning_curves(curves: list[Curve], out_stem: Path, title_prefix: str = "") -> list[str]:
     """Fig. 3/4 layout: one panel per task (or other key), mean ± 1 std over seeds per curve, the
     expert's level dashed; writes ``<out_stem>.png`` and ``.pdf`` and returns the panel titles
-    (in the curves' order)."""
+    (in the curves' order). The y label names the curves' source (training episodes or
+    eval.csv); a curve read from another source than its panel's (BC's evaluations among
+    training-episode curves) says so in the legend."""
     panels = list(dict.fromkeys(c.panel for c in curves))
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False)
     for ax, panel in zip(axes[0], panels, strict=True):
         mine = [c for c in curves if c.panel == panel]
+        main = next((c for c in mine if not c.fallback), mine[0])
         for c in mine:
             mean, std = c.values.mean(axis=0), c.values.std(axis=0)
-            (line,) = ax.plot(c.steps, mean, label=f"{c.label} (n={c.n_seeds})")
+            note = f", {c.source_text}" if c.fallback else ""
+            (line,) = ax.plot(c.steps, mean, label=f"{c.label} (n={c.n_seeds}{note})")
             ax.fill_between(c.steps, mean - std, mean + std, color=line.get_color(), alpha=0.2)
         experts = {c.expert for c in mine if c.expert is not None}
         for level in experts:
             ax.axhline(level, color="k", ls="--", lw=1, label="expert")
-        metric = mine[0].metric
-        ax.set(title=f"{title_prefix}{panel}", xlabel=mine[0].unit.replace("_", " "),
-               ylabel="success rate" if metric == "success" else "return")
+        what = "success rate" if main.metric == "success" else "return"
+        ax.set(title=f"{title_prefix}{panel}", xlabel=main.unit.replace("_", " "),
+               ylabel=f"{what} ({'training episodes' if main.source == 'train' else 'evaluation'})")
         ax.legend(fontsize=7)
-    fig.suptitle("mean ± 1 std over seeds", fontsize=9)
+    sources = {c.source for c in curves}
+    what = ("training episodes (last 100, stochastic)" if sources == {"train"}
+            else "eval.csv (deterministic evaluations)" if sources == {"eval"}
+            else "training episodes; eval.csv where marked")
+    fig.suptitle(f"mean ± 1 std over seeds\n{what}", fontsize=9)
     fig.tight_layout()
     for fmt in ("png", "pdf"):
         buf = io.BytesIO()

@@ -17,6 +17,8 @@ from torch import nn
 
 def sinusoidal_embedding(t: torch.Tensor, dim: int) -> torch.Tensor:
     """(B,) integer timesteps → (B, dim) features: first half sin, second half cos."""
+    if dim % 2:
+        raise ValueError(f"the sinusoidal embedding's width must be even (half sin, half cos), got {dim}")
     half = dim // 2
     freqs = torch.exp(-math.log(10_000.0) * torch.arange(half, device=t.device) / max(half - 1, 1))
     angles = t.float()[:, None] * freqs[None]
@@ -46,6 +48,9 @@ class ConditionalMLPUNet(nn.Module):
         super().__init__()
         if len(units) < 2:
             raise ValueError("units needs at least two widths, e.g. [256, 256, 256]")
+        if emb_dim % 2:
+            raise ValueError(f"emb_dim {emb_dim} must be even: the sinusoidal time embedding is "
+                             "half sines, half cosines")
         self.emb_dim = emb_dim
         self.label_embedding = nn.Embedding(n_labels, emb_dim)
         self.condition_mlp = (

@@ -64,6 +64,16 @@ class ConditionalUNet2D(nn.Module):
     ``condition_crop`` > 0 crops that many pixels off the condition: at a random offset per
     image in training (and at reward time too with ``crop_at_reward``, as the authors do),
     centred otherwise, so rewards stay deterministic by default.
+
+    This is a different augmentation from the authors' (official notes §1.8). Theirs is
+    torchvision's ``RandomResizedCrop`` to (H − 10) × (W − 10): a random region of 8–100 % of
+    the image's area with aspect ratio 3/4–4/3, resized to that size — a random zoom and
+    stretch as well as a shift — drawn once for the whole batch and applied at reward time too.
+    Here it is a translation only (a random shift, as in DrQ, but cropping instead of padding):
+    a window of the fixed size (H − ``condition_crop``) × (W − ``condition_crop``) at an offset
+    drawn per image, never rescaled, so the condition keeps its pixel scale (on a 64 × 64 frame
+    a scale-0.08 crop of theirs blows an 18 × 18 patch up to 54 × 54), and centred at reward
+    time unless ``crop_at_reward``.
     """
 
     def __init__(
@@ -97,6 +107,10 @@ class ConditionalUNet2D(nn.Module):
         self, x_t: torch.Tensor, t: torch.Tensor, labels: torch.Tensor, cond: torch.Tensor | None
     ) -> torch.Tensor:
         emb = self.label_table(labels)
+        if (self.condition is None) != (cond is None):
+            raise ValueError("this denoiser was built with a condition shape: pass cond"
+                             if cond is None else
+                             "this denoiser was built without a condition shape: cond must be None")
         if self.condition is not None and cond is not None:
             if self.crop:
                 cond = (random_crop(cond, self.crop) if self.training or self.crop_at_reward

@@ -28,8 +28,8 @@ Choices, with reasons:
 - Inputs are normalised by a frozen expert-range map (see ``StateNormalizer``).
 - On pixels (official notes §1.8) the newest frame of s' is denoised by a 2D U-Net
   (``diffusion/unet2d.py``) whose every block gets label_table(c) + CNN(s); ``condition_crop``
-  is the authors' random-crop augmentation of s, centred at reward time unless
-  ``crop_at_reward``.
+  is a random translation crop of s (a shift, never rescaled; not the authors'
+  RandomResizedCrop, see ``unet2d.py``), centred at reward time unless ``crop_at_reward``.
 """
 
 from __future__ import annotations
@@ -98,7 +98,8 @@ class PixelDenoiserConfig(BaseModel):
         default=16, description="Width of the CNN encoding of s (the authors' encoder_hid_dim)."
     )
     condition_crop: Annotated[int, Field(ge=0)] = Field(
-        default=0, description="Pixels randomly cropped off s in training (the authors use 10)."
+        default=0, description="Pixels randomly cropped off s in training: a translation crop (the "
+        "authors' RandomResizedCrop to (H−10)×(W−10) also rescales)."
     )
     crop_at_reward: bool = Field(default=False, description="Random crops at reward time too.")
 

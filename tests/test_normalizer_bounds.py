@@ -1,0 +1,82 @@
+"""Random-policy transitions meet the learned rewards as bounded inputs (issue 12).
+
+On microwave the kettle and the other objects barely move in the 5 demos, so an expert-range
+map with a tiny floor sent a random policy's knocks to ~3,000; Walker's falls leave the expert
+range too. Every discriminator must see bounded inputs and give finite rewards there, before
+and after a few updates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from difo_cli.envs.random_policy import random_policy_pairs
+from difo_cli.experiment import load_task_demos
+from difo_cli.methods.adversarial import ExpertSampler
+from difo_cli.methods.base import FrozenReward, StateNormalizer, TransitionBatch, make_normalizer
+from difo_cli.methods.registry import METHODS
+from difo_cli.recipes import load
+
+ROOT = Path(__file__).resolve().parents[1]
+BOUND = 5.0
+DISCRIMINATORS = [name for name, info in METHODS.items() if info.discriminator_cls is not None]
+
+
+@pytest.fixture(scope="module", params=["microwave", "walker"])
+def task_data(request: pytest.FixtureRequest) -> Iterator[tuple[str, object, object, object]]:
+    name = request.param
+    task, demos = load_task_demos(load(ROOT / "recipes" / name / "difo.yaml"), ROOT / "datasets")
+    steps = 450 if name == "microwave" else 1000
+    yield name, task, demos, random_policy_pairs(task, 8, steps, seed=0)
+
+
+def test_random_transitions_stay_bounded_after_normalisation(task_data) -> None:  # type: ignore[no-untyped-def]
+    name, _task, demos, random = task_data
+    norm = StateNormalizer.from_pairs(demos.obs_pairs())
+    z = norm(torch.as_tensor(np.concatenate([random.obs, random.next_obs])))
+    assert z.abs().max() <= BOUND
+    assert (z.abs() > 1).any(), "the random policy should leave the expert range somewhere"
+    # What the guards prevent: the map without floor and clamp goes far beyond the bound.
+    unguarded = StateNormalizer.from_pairs(demos.obs_pairs(), floor_fraction=0.0, bound=float("inf"))
+    raw = unguarded(torch.as_tensor(random.next_obs)).abs().max()
+    assert raw > 2 * BOUND, f"{name}: unguarded max {raw:.1f}"
+
+
+@pytest.mark.parametrize("method", DISCRIMINATORS)
+def test_every_discriminator_gives_finite_rewards_out_of_range(task_data, method: str) -> None:  # type: ignore[no-untyped-def]
+    name, task, demos, random = task_data
+    torch.manual_seed(0)
+    config = load(ROOT / "recipes" / name / f"{method}.yaml").method
+    model = METHODS[method].build(config, task.obs_space, make_normalizer(task.obs_space, demos.obs_pairs()))
+    obs, next_obs = torch.as_tensor(random.obs), torch.as_tensor(random.next_obs)
+    terminals = torch.as_tensor(random.dones, dtype=torch.float32)
+
+    def rewards() -> torch.Tensor:
+        model.eval()
+        with torch.no_grad():
+            r = model.reward(obs, next_obs, terminals)
+        model.train()
+        return r
+
+    before = rewards()
+    expert = ExpertSampler(demos, 64, 0, "cpu")
+    optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
+    generator = torch.Generator().manual_seed(0)
+    for _ in range(5):
+        e = expert.sample()
+        idx = torch.randint(0, len(obs), (64,), generator=generator)
+        agent = TransitionBatch(obs[idx], next_obs[idx], terminals[idx])
+        loss, _ = model.expert_loss(e) if isinstance(model, FrozenReward) else model.loss(e, agent)
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+    after = rewards()
+    for label, r in (("at initialisation", before), ("after 5 updates", after)):
+        assert r.shape == (len(obs),)
+        assert torch.isfinite(r).all(), f"{method} on {name} {label}: non-finite rewards"
+        assert r.abs().max() < 100, f"{method} on {name} {label}: |reward| up to {r.abs().max():.1f}"
