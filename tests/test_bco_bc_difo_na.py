@@ -40,7 +40,7 @@ def test_bco_inverse_model_recovers_pointmaze_actions(datasets_root: Path) -> No
         held_out = (buf.obs[rows].clone(), buf.acts[rows].clone(), buf.next_obs[rows].clone())
         buf.pos = 8000
         model = trainer.inverse
-        assert [m.out_features for m in model.net if isinstance(m, torch.nn.Linear)] == [64, 64, 2]
+        assert [m.out_features for m in model.net if isinstance(m, torch.nn.Linear)] == [128, 128, 2]
         generator = torch.Generator().manual_seed(0)
         fit_inverse_dynamics(model, trainer.inverse_optimizer, buf, 5000, 64, generator)
         with torch.no_grad():

@@ -55,14 +55,15 @@ def test_loss_terms() -> None:
     d = make(bce_weight=0.3, mse_weight=2.0)
     expert, agent = batches(16, torch.Generator().manual_seed(0))
     torch.manual_seed(3)
-    total, stats = d.loss(expert, agent)
+    total, tensors = d.loss(expert, agent)
+    stats = {k: float(v) for k, v in tensors.items()}
     assert total.item() == pytest.approx(2.0 * stats["disc/mse"] + 0.3 * stats["disc/bce"], rel=1e-5)
     assert stats["disc/mse"] == pytest.approx(stats["disc/loss_expert_label_on_expert"])
     for zero in ("bce_weight", "mse_weight"):  # either term may be switched off (Fig. 7)
         d0 = make(**{zero: 0.0})
         torch.manual_seed(3)
         t0, s0 = d0.loss(expert, agent)
-        other = s0["disc/mse"] if zero == "bce_weight" else 0.1 * s0["disc/bce"]
+        other = float(s0["disc/mse"]) if zero == "bce_weight" else 0.1 * float(s0["disc/bce"])
         assert t0.item() == pytest.approx(other, rel=1e-5)
 
 

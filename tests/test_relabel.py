@@ -41,3 +41,39 @@ def test_reward_sees_terminations_but_not_time_limits() -> None:
     torch.testing.assert_close(samples.rewards[:, 0], terminals)
     obs, _, terminals = buf.sample_obs_pairs(64)
     torch.testing.assert_close(terminals, (obs[:, 0] % 10 == 0).float())
+
+
+def filled_buffer() -> RelabelingReplayBuffer:
+    box = spaces.Box(-1000, 1000, (2,), np.float32)
+    buf = RelabelingReplayBuffer(500, box, box, device="cpu", n_envs=4)
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        obs = rng.normal(size=(4, 2)).astype(np.float32)
+        buf.add(obs, obs + rng.normal(size=(4, 2)).astype(np.float32), np.zeros((4, 2), np.float32),
+                np.zeros(4), rng.random(4) < 0.1, [{}] * 4)
+    return buf
+
+
+def test_a_round_relabelled_in_one_call_gives_the_per_batch_rewards() -> None:
+    calls: list[int] = []
+
+    def reward(o: torch.Tensor, n: torch.Tensor, d: torch.Tensor) -> torch.Tensor:
+        calls.append(len(o))
+        return (n - o).pow(2).sum(-1) - 3 * d + o[:, 0]
+
+    per_batch, batched = filled_buffer(), filled_buffer()
+    per_batch.reward_fn = batched.reward_fn = reward
+    np.random.seed(7)
+    expected = [per_batch.sample(32) for _ in range(8)]
+    assert calls == [32] * 8
+    calls.clear()
+    np.random.seed(7)
+    batched.prepare_round(8, 32)
+    got = [batched.sample(32) for _ in range(8)]
+    assert calls == [8 * 32]  # one reward pass for the round
+    for e, g in zip(expected, got, strict=True):
+        torch.testing.assert_close(g.observations, e.observations)  # the same draws, in order
+        torch.testing.assert_close(g.rewards, e.rewards)
+        torch.testing.assert_close(g.dones, e.dones)
+    batched.sample(32)  # the round is used up: a fresh, separately relabelled draw
+    assert calls == [8 * 32, 32]

@@ -8,17 +8,19 @@ import shlex
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, cast
+from typing import TYPE_CHECKING, Annotated, Any, cast
 
 import numpy as np
 import typer
+import typer.core
 from rich.console import Console
 from rich.live import Live
+from rich.markup import escape
 from rich.progress import BarColumn, TaskID, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.progress import Progress as ProgressBar
 from rich.table import Table
 
-from difo_cli.errors import DifoError
+from difo_cli.errors import DifoError, clip, shorten
 
 # MuJoCo tasks render headless (videos, pixel tasks) unless the user chose another backend.
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -32,8 +34,48 @@ if TYPE_CHECKING:
     from difo_cli.rl.evaluation import EvalResult
     from difo_cli.runs import RunDir
 
+def _click_exceptions() -> Any:
+    """The click exception classes Typer raises: its vendored copy (Typer ≥ 0.20) or click."""
+    import importlib
+
+    try:
+        return importlib.import_module("typer._click.exceptions")
+    except ImportError:
+        return importlib.import_module("click.exceptions")
+
+
+class _OneLineUsageErrors(typer.core.TyperGroup):
+    """Typer's group, except that a usage error (an unknown option, a value of the wrong type)
+    is one line like every other refusal, instead of a usage block and a boxed panel."""
+
+    def main(self, *args: Any, **kwargs: Any) -> Any:
+        import sys
+
+        if not kwargs.get("standalone_mode", True) or len(args) > 3:
+            return super().main(*args, **kwargs)
+        exc = _click_exceptions()
+        kwargs["standalone_mode"] = False
+        try:
+            rv = super().main(*args, **kwargs)
+        except exc.NoArgsIsHelpError as e:
+            e.show()
+            sys.exit(e.exit_code)
+        except exc.UsageError as e:
+            where = f"; see `{e.ctx.command_path} --help`" if e.ctx is not None else ""
+            err_console.print(f"[bold red]error:[/] {escape(e.format_message().rstrip('.'))}{where}",
+                              soft_wrap=True, highlight=False)
+            sys.exit(e.exit_code)
+        except exc.ClickException as e:
+            e.show()
+            sys.exit(e.exit_code)
+        except typer.Abort:
+            err_console.print("Aborted!", highlight=False)
+            sys.exit(1)
+        sys.exit(rv if isinstance(rv, int) else 0)
+
+
 app = typer.Typer(help="Imitation learning from observation: collect demos, train DIFO, evaluate.",
-                  no_args_is_help=True, add_completion=False)
+                  no_args_is_help=True, add_completion=False, cls=_OneLineUsageErrors)
 console = Console()
 err_console = Console(stderr=True)
 
@@ -46,14 +88,106 @@ AddressOpt = Annotated[str | None, typer.Option(
     help="Ray cluster address for --launcher ray (default: RAY_ADDRESS or a local Ray).")]
 
 
+MAX_SEED = 2**31 - 1  # NumPy's global seed must be below 2**32; room for per-env offsets
+
+
+def crash_log_dir() -> Path:
+    """Where an unexpected error's traceback goes (``DIFO_LOG_DIR``, default the temp folder),
+    never the runs or datasets roots."""
+    import tempfile
+
+    return Path(os.environ.get("DIFO_LOG_DIR") or Path(tempfile.gettempdir()) / "difo-logs")
+
+
+def _write_crash_log(err: BaseException) -> Path | None:
+    import sys
+    import time
+    import traceback
+
+    from difo_cli import __version__
+
+    folder = crash_log_dir()
+    path = folder / f"crash-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.log"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        path.write_text(f"difo {__version__}\ncommand: {shlex.join(sys.argv)}\ncwd: {os.getcwd()}\n\n"
+                        + "".join(traceback.format_exception(err)))
+    except OSError:
+        return None
+    return path
+
+
 @contextmanager
 def _user_errors() -> Iterator[None]:
-    """Render a DifoError as one line and exit 2; anything else is a bug and keeps its traceback."""
+    """Render a DifoError (bad input) as one line and exit 2. Anything else is a bug: one line
+    that says so, with the traceback in a log file whose path it prints, and exit 1."""
+    exc = _click_exceptions()
     try:
         yield
     except DifoError as err:
-        err_console.print(f"[bold red]error:[/] {err}", soft_wrap=True, highlight=False)
+        err_console.print(f"[bold red]error:[/] {escape(str(err))}", soft_wrap=True, highlight=False)
         raise typer.Exit(2) from None
+    except (typer.Exit, typer.Abort, exc.ClickException):
+        raise
+    except Exception as err:
+        log = _write_crash_log(err)
+        where = f"traceback in {log}" if log else "the traceback could not be written"
+        err_console.print("[bold red]internal error (a bug in difo, not your input):[/] "
+                          + escape(f"{type(err).__name__}: "
+                                   f"{clip(str(err).splitlines()[0] if str(err) else '', 200)}"
+                                   f"; {where}; please report it with that file"),
+                          soft_wrap=True, highlight=False)
+        raise typer.Exit(1) from None
+
+
+def _check_range(option: str, value: int | None, low: int, high: int | None = None,
+                 what: str = "") -> None:
+    """A numeric option inside [low, high], or a DifoError naming it and the range."""
+    if value is None or (value >= low and (high is None or value <= high)):
+        return
+    allowed = f"at least {low}" if high is None else f"{low} to {high:,}"
+    raise DifoError(f"{option} {value}: give {allowed}" + (f" ({what})" if what else ""))
+
+
+def _check_seed(option: str, value: int | None) -> None:
+    _check_range(option, value, 0, MAX_SEED, "seeds are non-negative integers")
+
+
+def _check_checkpoint(checkpoint: str, at_fractions: bool = False) -> None:
+    import re
+
+    if checkpoint in ("last", "best") or (at_fractions and re.fullmatch(r"at-[0-9]{2}pct", checkpoint)):
+        return
+    choices = "last, best or at-<NN>pct (e.g. at-20pct)" if at_fractions else "'last' or 'best'"
+    raise DifoError(f"--checkpoint {shorten(checkpoint)}: choose {choices}")
+
+
+def _check_task(task: str) -> None:
+    if len(task) > 100:
+        raise DifoError(f"TASK {shorten(task)}: not a task name; run `difo tasks` for the list")
+
+
+def _check_out(option: str, path: Path) -> None:
+    """An output path whose folder can be made: no file where a folder has to be."""
+    if path.is_dir():
+        raise DifoError(f"{option} {path}: is a folder; give a file name (or stem) inside it")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise DifoError(f"{option} {path}: {parent} is a file, not a folder; choose another path")
+            break
+
+
+def _check_root(option: str, path: Path) -> None:
+    """``--runs``/``--datasets`` must be a folder (or not exist yet), not a file."""
+    if path.exists() and not path.is_dir():
+        raise DifoError(f"{option} {path}: is a file, not a folder; point it at a folder")
+
+
+def _given(ctx: typer.Context, name: str) -> bool:
+    """Whether the user gave the option ``name`` (not its default)."""
+    source = ctx.get_parameter_source(name)
+    return source is not None and source.name in ("COMMANDLINE", "ENVIRONMENT")
 
 
 def _command(ctx: typer.Context) -> str:
@@ -75,27 +209,83 @@ def _command(ctx: typer.Context) -> str:
     return shlex.join(words)
 
 
+def _table(*columns: str, wrap: Sequence[str] = (), title: str | None = None) -> Table:
+    """A table whose columns never truncate: identifiers and paths stay whole (``no_wrap``),
+    the columns named in ``wrap`` (descriptions, commands) wrap, folding long words."""
+    from rich.table import Column
+
+    return _PlainTable(*[Column(c, no_wrap=c not in wrap, overflow="fold") for c in columns], title=title)
+
+
+class _PlainTable(Table):
+    """Cells are plain text: a path or command with ``[...]`` in it is printed as it is, not
+    read as rich markup."""
+
+    def add_row(self, *renderables: object, **kwargs: object) -> None:  # type: ignore[override]
+        super().add_row(*[escape(r) if isinstance(r, str) else r for r in renderables],  # type: ignore[arg-type]
+                        **kwargs)  # type: ignore[arg-type]
+
+
+def _print_table(table: Table) -> None:
+    """Print ``table`` at least as wide as its whole identifiers need: in a pipe or a narrow
+    terminal the lines get longer instead of cut (a terminal soft-wraps them)."""
+    from rich.cells import cell_len
+    from rich.measure import Measurement
+
+    for column in table.columns:
+        if column.no_wrap:
+            cells = [cell_len(c) for c in column.cells if isinstance(c, str)] + [cell_len(str(column.header))]
+            column.min_width = max(cells)
+    need = Measurement.get(console, console.options.update_width(100_000), table).minimum
+    saved = console._width  # the terminal's (or None: detect it); widened for this table only
+    console.width = max(console.width, need)
+    try:
+        console.print(table, crop=False)
+    finally:
+        console._width = saved
+
+
+def _print_json(rows: list[dict[str, object]]) -> None:
+    import json
+
+    console.print_json(json.dumps(rows)) if console.is_terminal else print(json.dumps(rows, indent=1))
+
+
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON (one object per row) for scripts.")]
+
+
 @app.command()
-def tasks() -> None:
+def tasks(as_json: JsonOpt = False) -> None:
     """List the tasks, their envs, horizons and paper demo counts."""
-    from difo_cli.envs.registry import TASKS
+    with _user_errors():
+        from difo_cli.envs.registry import TASKS
 
-    table = Table("task", "env id", "state", "horizon", "metric", "demos", "description")
-    for t in TASKS.values():
-        table.add_row(t.name, t.env_id, t.obs_label, str(t.horizon), t.metric, str(t.n_demos),
-                      t.description)
-    console.print(table)
+        columns = ("task", "env id", "state", "horizon", "metric", "demos", "description")
+        rows = [(t.name, t.env_id, t.obs_label, str(t.horizon), t.metric, str(t.n_demos), t.description)
+                for t in TASKS.values()]
+        if as_json:
+            _print_json([dict(zip(columns, r, strict=True)) for r in rows])
+            return
+        table = _table(*columns, wrap=("description",))
+        for r in rows:
+            table.add_row(*r)
+        _print_table(table)
 
 
 @app.command()
-def methods() -> None:
+def methods(as_json: JsonOpt = False) -> None:
     """List the methods a recipe's ``method.name`` can choose."""
-    from difo_cli.methods.registry import METHODS
+    with _user_errors():
+        from difo_cli.methods.registry import METHODS
 
-    table = Table("method", "reads expert actions", "description")
-    for m in METHODS.values():
-        table.add_row(m.name, "yes (privileged)" if m.uses_expert_actions else "no", m.description)
-    console.print(table)
+        if as_json:
+            _print_json([{"method": m.name, "reads expert actions": m.uses_expert_actions,
+                          "description": m.description} for m in METHODS.values()])
+            return
+        table = _table("method", "reads expert actions", "description", wrap=("description",))
+        for m in METHODS.values():
+            table.add_row(m.name, "yes (privileged)" if m.uses_expert_actions else "no", m.description)
+        _print_table(table)
 
 
 @app.command()
@@ -110,6 +300,11 @@ def collect(
     """Run the task's expert and save its successful episodes as a demo dataset."""
     with _user_errors():
         from difo_cli.experiment import collect_demos
+
+        _check_task(task)
+        _check_range("--episodes", episodes, 1, what="the number of demos to keep")
+        _check_seed("--seed", seed)
+        _check_root("--datasets", datasets)
 
         result, path = collect_demos(task, episodes, seed, force, datasets, _command(ctx),
                                      _expert_training_printer())
@@ -152,6 +347,8 @@ def train_expert(
     with _user_errors():
         from difo_cli.experiment import train_task_expert
 
+        _check_task(task)
+        _check_root("--datasets", datasets)
         folder = train_task_expert(task, datasets, _expert_training_printer())
         console.print(f"expert policy → {folder}")
 
@@ -203,24 +400,36 @@ def train(
         from difo_cli import launch, recipes
         from difo_cli.experiment import ensure_demos
 
+        _check_root("--runs", runs)
+        _check_root("--datasets", datasets)
+        _check_range("--jobs", jobs, 1, what="seeds trained at once")
+        _check_launcher(launcher, address)
         if resume is not None:
-            if recipe_path is not None or seeds is not None or seed is not None or set_:
-                raise DifoError("--resume RUN_DIR continues that run as it was recorded; give no "
-                                "RECIPE, --seed(s) or --set with it")
+            if (recipe_path is not None or seeds is not None or seed is not None or set_
+                    or _given(ctx, "start_seed") or collect_missing or launcher != "local"):
+                raise DifoError("--resume RUN_DIR continues that run as it was recorded, here; give "
+                                "no RECIPE, --seed(s), --start-seed, --set, --collect or --launcher with it")
             _resume(resume, datasets, _command(ctx))
             return
         if recipe_path is None:
             raise DifoError("give a RECIPE to train, or --resume RUN_DIR")
         if seeds is not None and seed is not None:
             raise DifoError("give either --seeds N or --seed S, not both")
-        if jobs is not None and jobs < 1:
-            raise DifoError(f"--jobs {jobs}: give at least 1")
+        if seeds is None and _given(ctx, "start_seed"):
+            raise DifoError("--start-seed S goes with --seeds N (seeds S..S+N-1); for one seed "
+                            "give --seed S")
+        _check_range("--seeds", seeds, 1, what="the number of seeds to run")
+        _check_seed("--start-seed", start_seed)
+        _check_seed("--seed", seed)
+        if seeds is not None and start_seed + seeds - 1 > MAX_SEED:
+            raise DifoError(f"--start-seed {start_seed} --seeds {seeds}: the last seed would pass "
+                            f"{MAX_SEED:,}; start lower")
         recipe = recipes.load(recipe_path, set_ or [])
         seed_list = (list(range(start_seed, start_seed + seeds)) if seeds is not None
                      else [seed] if seed is not None else recipe.seeds)
         if collect_missing:
             ensure_demos(recipe, datasets, _command(ctx))
-        _check_launcher(launcher, address)
+        _check_before_launch([recipe], datasets)  # before any progress bar, log or run directory
         workers = min(jobs or launch.default_jobs(len(seed_list)), len(seed_list))
         if workers == 1 and launcher == "local":
             _train_in_process(recipe, seed_list, runs, datasets, _command(ctx))
@@ -241,6 +450,21 @@ def _training_bar(label: str, total: int) -> Iterator[Callable[[Progress], None]
                TimeElapsedColumn(), TimeRemainingColumn(), TextColumn("{task.fields[info]}")]
     with ProgressBar(*columns, console=console, transient=False) as bar:
         yield _progress_printer(bar, bar.add_task("train", total=total, info=""))
+
+
+def _check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> None:
+    """What a worker process would refuse (the device, the demos and their fit with the task),
+    checked here first, so that bad input fails with one line before any log or run is written."""
+    from difo_cli.experiment import load_task_demos
+    from difo_cli.runs import resolve_device
+
+    seen = set()
+    for recipe in recipe_list:
+        key = (recipe.task, recipe.action_noise, recipe.demos, recipe.method.name, recipe.device)
+        if key not in seen:
+            seen.add(key)
+            resolve_device(recipe.device)
+            load_task_demos(recipe, datasets)
 
 
 def _resume(run_dir: Path, datasets: Path, command: str) -> None:
@@ -296,7 +520,7 @@ class _SeedBoard:
         return f"{self.labels[index]} {report.steps:>10,} {report.unit}  eval {row['eval']}"
 
     def table(self) -> Table:
-        table = Table("job", "state", "progress", "speed", "last eval", "run")
+        table = _table("job", "state", "progress", "speed", "last eval", "run")
         for label, row in zip(self.labels, self.rows, strict=True):
             table.add_row(label, row["state"], row["steps"], row["speed"], row["eval"], row["run"])
         return table
@@ -307,6 +531,12 @@ def _check_launcher(launcher: str, address: str | None) -> None:
         raise DifoError(f"--launcher {launcher!r}: choose local or ray")
     if address is not None and launcher != "ray":
         raise DifoError("--address is the Ray cluster's; add --launcher ray")
+    if launcher == "ray":
+        import importlib.util
+
+        if importlib.util.find_spec("ray") is None:
+            raise DifoError("--launcher ray: Ray is not installed; pip install -e \".[ray]\" "
+                            "(or use --launcher local)")
 
 
 def _run_jobs(jobs: list[launch.SeedJob], labels: list[str], workers: int, launcher: str,
@@ -343,7 +573,7 @@ def _print_outcomes(outcomes: Sequence[SeedOutcome], labels: Sequence[str] | Non
     failed = [(name, o) for name, o in zip(names, outcomes, strict=True) if o.error is not None]
     for name, o in failed:
         what = f"seed {name}" if labels is None else name
-        err_console.print(f"[bold red]{what} failed:[/] {o.error} (log: {o.log_path})",
+        err_console.print(f"[bold red]{escape(what)} failed:[/] {escape(f'{o.error} (log: {o.log_path})')}",
                           soft_wrap=True, highlight=False)
     if failed:
         raise typer.Exit(1)
@@ -369,21 +599,24 @@ def sweep(
         from difo_cli.sweeps import load_spec, plan
 
         _check_launcher(launcher, address)
+        _check_range("--jobs", jobs, 1, what="runs at once")
+        _check_root("--runs", runs)
+        _check_root("--datasets", datasets)
         spec = load_spec(spec_path)
         points = plan(spec, spec_path, runs, tuple(set_ or []))
-        table = Table("run", "seed", "overrides", "action", title=f"sweep {spec.name}")
+        todo = [pt for pt in points if pt.action != "skip"]
+        if not dry_run:  # a dry run may plan a sweep whose demos are still to be collected
+            _check_before_launch([pt.recipe for pt in todo], datasets)
+        table = _table("run", "seed", "overrides", "action", wrap=("overrides",), title=f"sweep {spec.name}")
         for pt in points:
             table.add_row(pt.recipe.name, str(pt.seed), " ".join(pt.overrides) or "–",
                           pt.action + (f" ({pt.run})" if pt.run else ""))
-        console.print(table)
-        todo = [pt for pt in points if pt.action != "skip"]
+        _print_table(table)
         console.print(f"{len(points)} runs: {len(todo)} to run "
                       f"({sum(pt.action == 'resume' for pt in todo)} resumed), "
                       f"{len(points) - len(todo)} finished already")
         if dry_run or not todo:
             return
-        if jobs is not None and jobs < 1:
-            raise DifoError(f"--jobs {jobs}: give at least 1")
         workers = min(jobs or launch.default_jobs(len(todo)), len(todo))
         threads = launch.threads_per_job(workers)
         seed_jobs = [launch.SeedJob(pt.recipe, pt.seed, runs.resolve(), datasets.resolve(), _command(ctx),
@@ -403,7 +636,7 @@ def _fmt(values: list[float], percent: bool = False) -> str:
 
 
 def _print_results(results: Sequence[tuple[object, RunDir, EvalResult]], title: str) -> None:
-    table = Table("seed", "return", "success", "episodes", "run", title=title)
+    table = _table("seed", "return", "success", "episodes", "run", title=title)
     for s, run, r in results:
         table.add_row(str(s), f"{r.return_mean:.3f} ± {r.return_std:.3f}",
                       "–" if math.isnan(r.success_rate) else f"{r.success_rate:.1%}",
@@ -412,7 +645,7 @@ def _print_results(results: Sequence[tuple[object, RunDir, EvalResult]], title: 
         table.add_section()
         table.add_row("mean ± std", _fmt([r.return_mean for *_, r in results]),
                       _fmt([r.success_rate for *_, r in results], percent=True), "", f"{len(results)} seeds")
-    console.print(table)
+    _print_table(table)
 
 
 @app.command(name="runs")
@@ -423,26 +656,47 @@ def runs_(
     with _user_errors():
         from difo_cli.runs import RunDir
 
-        table = Table("run", "status", "progress", "last eval", "started", "command")
+        table = _table("run", "status", "progress", "last eval", "started", "command", wrap=("command",))
+        damaged = []
         for run in RunDir.find(root):
-            meta, recipe, evals = run.meta(), run.recipe(), run.evals()
-            rows = run.metrics()
-            unit = recipe.budget.unit
-            done = max([int(r.get(unit, 0)) for r in rows[-1:]] + [int(e[unit]) for e in evals[-1:]] + [0])
-            last = ""
-            if evals:
-                e = evals[-1]
-                metric = (f"success {e['success_rate']:.1%}" if not math.isnan(e["success_rate"])
-                          else f"return {e['return_mean']:.3f}")
-                last = f"{metric} @ {int(e[unit]):,}"
-            table.add_row(str(run.path.relative_to(root) if run.path.is_relative_to(root) else run.path),
-                          run.status(), f"{done:,}/{recipe.budget.total:,}", last,
-                          str(meta.get("started", "")), str(meta.get("command", "")))
-        console.print(table)
+            name = str(run.path.relative_to(root) if run.path.is_relative_to(root) else run.path)
+            try:
+                meta, recipe, evals = run.meta(), run.recipe(), run.evals()
+                row = _run_row(run, meta, recipe, evals)
+            except DifoError as err:
+                damaged.append(str(err))
+                table.add_row(name, "damaged", "", "", "", "see below")
+                continue
+            table.add_row(name, *row)
+        _print_table(table)
+        for message in damaged:
+            err_console.print(f"[bold yellow]damaged run:[/] {escape(message)}", soft_wrap=True,
+                              highlight=False)
+
+
+def _run_row(run: RunDir, meta: dict[str, object], recipe: Recipe, evals: list[dict[str, float]]
+             ) -> tuple[str, ...]:
+    """The columns after the name of one `difo runs` row."""
+    rows = run.metrics()
+    unit = recipe.budget.unit
+    try:
+        done = max([int(r.get(unit, 0)) for r in rows[-1:]] + [int(e[unit]) for e in evals[-1:]] + [0])
+    except (KeyError, TypeError, ValueError):
+        raise DifoError(f"{run.path}: metrics.jsonl/eval.csv do not count '{unit}' as its recipe "
+                        "says; restore the run or remove it") from None
+    last = ""
+    if evals:
+        e = evals[-1]
+        metric = (f"success {e['success_rate']:.1%}" if not math.isnan(e["success_rate"])
+                  else f"return {e['return_mean']:.3f}")
+        last = f"{metric} @ {int(e[unit]):,}"
+    return (run.status(), f"{done:,}/{recipe.budget.total:,}", last,
+            str(meta.get("started", "")), str(meta.get("command", "")))
 
 
 @app.command(name="eval")
 def eval_(
+    ctx: typer.Context,
     run_dir: Annotated[Path, typer.Argument(help="A run directory, or a folder of runs (all seeds).")],
     episodes: Annotated[int, typer.Option(help="Episodes per run.")] = 50,
     checkpoint: Annotated[str, typer.Option(help=(
@@ -458,19 +712,27 @@ def eval_(
     """Reload runs from a checkpoint (default: last) and report return and success."""
     with _user_errors():
         from difo_cli.experiment import evaluate_run, record_run_videos
-        from difo_cli.runs import RunDir
+        from difo_cli.runs import RunDir, load_tensors
 
-        if checkpoint not in ("best", "last"):
-            raise DifoError(f"--checkpoint {checkpoint!r}: choose 'last' or 'best'")
-        if video and video_episodes < 1:
-            raise DifoError(f"--video-episodes {video_episodes}: give at least 1")
+        _check_checkpoint(checkpoint)
+        _check_range("--episodes", episodes, 1, what="evaluation episodes per run")
+        _check_seed("--seed", seed)
+        if video:
+            _check_range("--video-episodes", video_episodes, 1, what="episodes to record per run")
+        elif _given(ctx, "video_episodes"):
+            raise DifoError("--video-episodes N goes with --video; add --video to record them")
+        found = RunDir.find(run_dir)
+        for run in found:  # every run readable before the first is evaluated (and videos written)
+            run.meta()
+            run.recipe()
+            load_tensors(run.checkpoint_file(checkpoint, "policy.pt"))
         chosen = (" (oracle: selected by ground-truth evaluation during training)"
                   if checkpoint == "best" else " (end of training)")
         console.print(f"checkpoint '{checkpoint}'{chosen}; "
                       f"{'deterministic' if deterministic else 'stochastic'} actions; "
                       f"{episodes} episodes per run, env seed {seed}", highlight=False, soft_wrap=True)
         results = []
-        for run in RunDir.find(run_dir):
+        for run in found:
             result = evaluate_run(run, episodes, checkpoint, deterministic, seed)
             results.append((run.meta().get("seed", "?"), run, result))
             if video:
@@ -498,6 +760,11 @@ def generate(
         from difo_cli.plots import plot_generated
         from difo_cli.runs import RunDir
 
+        _check_checkpoint(checkpoint)
+        _check_range("--trajectories", trajectories, 1, what="trajectories to generate")
+        _check_range("--length", length, 1, what="steps per trajectory")
+        _check_range("--denoising-steps", denoising_steps, 1, what="DDPM steps, at most the model's 1000")
+        _check_seed("--seed", seed)
         out = generate_from_run(RunDir.open(run_dir), checkpoint, datasets, trajectories, length,
                                 denoising_steps, seed)
         png = out.with_suffix(".png")
@@ -533,9 +800,10 @@ def plot(
         from difo_cli.runs import RunDir
 
         if metric not in ("auto", "success", "return"):
-            raise DifoError(f"--metric {metric!r}: choose success, return or auto")
+            raise DifoError(f"--metric {shorten(metric)}: choose success, return or auto")
         if curve not in ("train", "eval"):
-            raise DifoError(f"--curve {curve!r}: choose train (training episodes) or eval (eval.csv)")
+            raise DifoError(f"--curve {shorten(curve)}: choose train (training episodes) or eval (eval.csv)")
+        _check_out("--out", out)
         paths = [Path(p) for pattern in runs_or_globs for p in (sorted(glob.glob(pattern)) or [pattern])]
         runs = {run.path.resolve(): run for p in paths for run in RunDir.find(p)}
         curves = collect_curves(list(runs.values()), cast("Metric", metric), panels, label,
@@ -573,12 +841,21 @@ def plot_reward(
 ) -> None:
     """Fig. 6: expert pairs, generated pairs and each run's learned reward over (s, s')."""
     with _user_errors():
-        from difo_cli.experiment import reward_landscape
+        from difo_cli.experiment import check_reward_run, reward_landscape
         from difo_cli.plots import plot_reward as draw
         from difo_cli.runs import RunDir
 
-        files = [reward_landscape(RunDir.open(p), checkpoint, datasets, grid, samples, seed,
-                                  denoising_steps) for p in run_dirs]
+        _check_checkpoint(checkpoint)
+        _check_range("--grid", grid, 2, what="grid points per axis")
+        _check_range("--samples", samples, 1, what="reward draws per grid point")
+        _check_seed("--seed", seed)
+        _check_range("--denoising-steps", denoising_steps, 1, what="DDPM steps, at most the model's 1000")
+        _check_out("--out", out)
+        runs = [RunDir.open(p) for p in run_dirs]
+        for run in runs:  # all of them fit before the first writes its reward/<checkpoint>.npz
+            check_reward_run(run, checkpoint, datasets)
+        files = [reward_landscape(run, checkpoint, datasets, grid, samples, seed, denoising_steps)
+                 for run in runs]
         titles = draw(files, out)
         console.print(f"figure → {out} (panels: {'; '.join(titles)})")
 
@@ -601,13 +878,19 @@ def reward_stability(
         from difo_cli.experiment import reward_stability as measure
         from difo_cli.runs import RunDir
 
+        _check_checkpoint(checkpoint, at_fractions=True)
+        for n in samples or []:
+            _check_range("--samples", n, 1, what="denoising samples per reward")
+        _check_range("--repeats", repeats, 2, what="a standard deviation needs two computations")
+        _check_range("--transitions", transitions, 1, what="expert transitions averaged over")
+        _check_seed("--seed", seed)
         rows = measure(RunDir.open(run_dir), checkpoint, datasets, samples or [1, 2, 5, 10],
                        repeats, transitions, seed)
-        table = Table("n", "std / mean, paired noise", "std / mean, independent noise",
-                      title=f"reward over {repeats} computations, mean over {transitions} transitions")
+        table = _table("n", "std / mean, paired noise", "std / mean, independent noise",
+                       title=f"reward over {repeats} computations, mean over {transitions} transitions")
         for n, paired, independent in rows:
             table.add_row(str(n), f"{paired:.4f}", f"{independent:.4f}")
-        console.print(table)
+        _print_table(table)
 
 
 if __name__ == "__main__":

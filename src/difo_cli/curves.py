@@ -99,7 +99,10 @@ def _metric_of(points: list[Points], metric: Metric) -> str:
 
 
 def _expert_level(run: RunDir, metric: str) -> float | None:
-    demos = run.meta().get("demos", {}).get("metadata", {})
+    demos = run.meta().get("demos")
+    demos = demos.get("metadata") if isinstance(demos, dict) else None
+    if not isinstance(demos, dict):
+        return None
     value = demos.get("measured_success" if metric == "success" else "measured_return")
     return float(value) if isinstance(value, int | float) else None
 

@@ -19,3 +19,13 @@ class DataError(DifoError):
 
 class RunError(DifoError):
     """A run directory is missing, incomplete or would be overwritten."""
+
+
+def clip(text: str, limit: int = 80) -> str:
+    """``text`` cut to about ``limit`` characters, so that a message never echoes a huge input."""
+    return text if len(text) <= limit else f"{text[: limit - 15]}… ({len(text):,} chars)"
+
+
+def shorten(value: object, limit: int = 80) -> str:
+    """``repr(value)``, clipped (see :func:`clip`)."""
+    return clip(repr(value), limit)

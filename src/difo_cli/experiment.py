@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import socket
 import time
 from collections.abc import Callable
@@ -24,7 +25,7 @@ from difo_cli.envs.collect import (
     ensure_expert_policy,
 )
 from difo_cli.envs.registry import TASKS, TaskSpec, get_task, make_env
-from difo_cli.errors import DataError, RunError
+from difo_cli.errors import DataError, RunError, clip
 from difo_cli.files import atomic_save_npz
 from difo_cli.methods.adversarial import AdversarialTrainer
 from difo_cli.methods.base import Discriminator, make_normalizer
@@ -35,7 +36,7 @@ from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 from difo_cli.rl.agents import SACConfig, build_agent, make_vec_env
 from difo_cli.rl.evaluation import EvalResult, evaluate
-from difo_cli.runs import RunDir, resolve_device, seed_everything
+from difo_cli.runs import RunDir, load_tensors, resolve_device, seed_everything
 
 
 def task_of(recipe: Recipe) -> TaskSpec:
@@ -50,6 +51,8 @@ def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, Demo
     task = task_of(recipe)
     demos = data.load_demos(recipe.demos.dataset, datasets_root, task.flatten,
                             hint=task.collect_command)
+    if not recipe.demos.allow_other_task:
+        check_demos_task(demos, recipe.demos.dataset, task)
     demos = demos.take(recipe.demos.n_trajectories)
     if not METHODS[recipe.method.name].uses_expert_actions:
         demos = demos.without_actions()
@@ -57,6 +60,32 @@ def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, Demo
         raise DataError(f"{recipe.demos.dataset}: {recipe.method.name} reads the expert's actions and "
                         "these demos have none; give it demos with actions (difo collect records them)")
     return task, demos
+
+
+def env_family(env_id: str) -> str:
+    """``PointMaze_MediumDense-v3`` → ``PointMaze_Medium``: the env without its version and its
+    dense/sparse reward variant, so that D4RL's sparse datasets of the same maze match."""
+    return re.sub(r"(Dense|Sparse)?(-v\d+)?$", "", env_id)
+
+
+def check_demos_task(demos: DemoSet, ref: str, task: TaskSpec) -> None:
+    """Refuse demos whose metadata says they were recorded for another task: difo's own
+    ``task``/``env_id``, or a Minari dataset's env spec (any version or reward variant of the
+    task's env is the same family and loads)."""
+    own = {task.name, task.demos_task}
+    env_id = get_task(task.demos_task).env_id
+    recorded_task, recorded_env = demos.metadata.get("task"), demos.metadata.get("env_id")
+    found = None
+    if isinstance(recorded_task, str) and recorded_task not in own:
+        found = f"its metadata names task '{clip(recorded_task, 60)}'"
+    elif isinstance(recorded_env, str) and env_family(recorded_env) != env_family(env_id):
+        found = f"its metadata names env '{clip(recorded_env, 60)}'"
+    elif demos.env_spec_id is not None and env_family(demos.env_spec_id) != env_family(env_id):
+        found = f"its Minari env spec is '{clip(demos.env_spec_id, 60)}'"
+    if found:
+        raise DataError(f"demos '{ref}': {found}, but task '{task.name}' runs {env_id}; point "
+                        f"demos.dataset at {task.name} demos (`{task.collect_command}`), or set "
+                        "demos.allow_other_task: true to train on them anyway")
 
 
 class Trainer(Protocol):
@@ -134,11 +163,11 @@ def resume(run: RunDir, datasets_root: Path, command: str,
     if status in ("running", "finished"):
         why = "is still running" if status == "running" else "has finished"
         raise RunError(f"{run.path} {why}; --resume continues a stopped or failed run")
-    run.require_resume_point()
-    recipe, meta = run.recipe(), run.meta()
+    run.check_resume_point()
+    recipe, meta, seed = run.recipe(), run.meta(), run.seed()
     device = _prepare(recipe)
     task, demos = load_task_demos(recipe, datasets_root)
-    trainer = make_trainer(recipe, task, demos, int(meta["seed"]), device, run, progress)
+    trainer = make_trainer(recipe, task, demos, seed, device, run, progress)
     run.update_meta(status="running", finished=None, host=socket.gethostname(), pid=os.getpid(),
                     resumed=[*meta.get("resumed", []), {"command": command,
                                                         "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}])
@@ -154,11 +183,18 @@ def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) ->
     venv = make_vec_env(task_of(recipe), n_envs, seed)
     rl = recipe.rl  # evaluation never fills SAC's replay buffer: do not allocate it
     rl = rl.model_copy(update={"buffer_size": 1}) if isinstance(rl, SACConfig) else rl
-    state = torch.load(weights, map_location=device, weights_only=True)
+    state = load_tensors(weights, device)
+    if not isinstance(state, dict):
+        raise RunError(f"{weights}: not a policy state dict; restore it or train the run again")
     if rl.normalize_obs and not any(k.endswith("running_mean") for k in state):
         rl = rl.model_copy(update={"normalize_obs": False})  # a run from before policies normalised
     agent = build_agent(rl, venv, seed, device)
-    agent.policy.load_state_dict(state)
+    try:
+        agent.policy.load_state_dict(state)
+    except (RuntimeError, KeyError, TypeError) as err:
+        venv.close()
+        raise RunError(f"{weights}: does not fit the policy that {run.path / 'recipe.yaml'} builds "
+                       f"({clip(str(err).splitlines()[0], 160)}); was the recipe edited?") from None
     return agent
 
 
@@ -215,7 +251,7 @@ def collect_demos(
     else:
         env = make_env(task)
         data.save_minari(result.demos, path, task.dataset_id, env.observation_space,
-                         env.action_space, force=force)
+                         env.action_space, force=force, env_spec=env.spec)
         env.close()
     return result, path
 
@@ -294,8 +330,28 @@ def load_discriminator(
     config = recipe.method.model_copy(update=overrides or {})
     device = resolve_device(recipe.device)
     model = METHODS[recipe.method.name].build(config, task.obs_space, make_normalizer(task.obs_space, None))
-    model.load_state_dict(torch.load(weights, map_location=device, weights_only=True))
+    state = load_tensors(weights, device)
+    try:
+        model.load_state_dict(state)
+    except (RuntimeError, KeyError, TypeError, AttributeError) as err:
+        raise RunError(f"{weights}: does not fit the model that {run.path / 'recipe.yaml'} builds "
+                       f"({clip(str(err).splitlines()[0], 160)}); was the recipe edited?") from None
     return task, demos, model.to(device).eval()
+
+
+def check_reward_run(run: RunDir, checkpoint: str, datasets_root: Path) -> None:
+    """What ``reward_landscape`` needs of a run, checked without computing anything: a 1-D task,
+    a method with a learned reward, the checkpoint, and demos that load."""
+    recipe = run.recipe()
+    task = get_task(recipe.task)
+    if task.obs_dim != 1:
+        raise RunError(f"{run.path}: plot-reward draws 1-D tasks (like sine); task "
+                       f"'{task.name}' has {task.obs_label} observations")
+    if METHODS[recipe.method.name].discriminator_cls is None:
+        raise RunError(f"{run.path}: method {recipe.method.name} learns no reward or discriminator; "
+                       "give a run of a discriminator method (difo, gaifo, …)")
+    load_tensors(run.checkpoint_file(checkpoint, "discriminator.pt"))
+    load_task_demos(recipe, datasets_root)
 
 
 def reward_landscape(

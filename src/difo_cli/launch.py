@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+from difo_cli.errors import DifoError, clip
 from difo_cli.methods.recording import Progress
 from difo_cli.recipes import Recipe
 from difo_cli.rl.evaluation import EvalResult
@@ -160,7 +161,12 @@ def run_ray(jobs: Sequence[SeedJob], address: str | None, on_report: OnReport) -
     import ray
     from ray.util.queue import Empty, Queue
 
-    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    try:
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    except (ConnectionError, RuntimeError, ValueError, TimeoutError) as err:
+        raise DifoError(f"--address {address or '(RAY_ADDRESS or a local Ray)'}: cannot start or reach "
+                        f"Ray ({clip(str(err).splitlines()[0] if str(err) else type(err).__name__, 160)}); "
+                        "check the address and that the cluster is up") from None
     reports = Queue()
     remote = ray.remote(run_seed)
     refs, logs = [], []

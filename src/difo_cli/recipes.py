@@ -1,7 +1,9 @@
 """Recipes: one validated, frozen object that says everything a run needs.
 
-A recipe is plain YAML (read with ``yaml.safe_load``); ``--set a.b=c`` overrides are applied
-to the raw mapping and validated exactly like the file, so a typo fails the same way in both.
+A recipe is plain YAML, read with a strict subclass of PyYAML's ``SafeLoader`` (no tags,
+duplicate keys refused as YAML 1.2 requires, aliases bounded so that a few bytes cannot expand
+into a huge document); ``--set a.b=c`` overrides are applied to the raw mapping and validated
+exactly like the file, so a typo fails the same way in both.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from typing import Annotated, Any, Literal, get_args
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from difo_cli.errors import RecipeError
+from difo_cli.errors import RecipeError, clip, shorten
 from difo_cli.methods.registry import MethodConfig
 from difo_cli.rl.agents import RLConfig
 
@@ -27,9 +29,14 @@ class _Frozen(BaseModel):
 class DemosConfig(_Frozen):
     """Where the expert demonstrations come from."""
 
-    dataset: str = Field(description="Minari dataset id (under the datasets root) or a path.")
+    dataset: str = Field(min_length=1, max_length=4096, pattern=r"^[^\x00]*$",
+                         description="Minari dataset id (under the datasets root) or a path.")
     n_trajectories: Annotated[int, Field(gt=0)] | None = Field(
         default=None, description="Use the first N trajectories (all when unset)."
+    )
+    allow_other_task: bool = Field(
+        default=False, description="Train on demos whose metadata names another task or env "
+        "(difo's own `task`/`env_id`, or a Minari dataset's env spec); refused unless set."
     )
 
 
@@ -73,8 +80,8 @@ class CheckpointConfig(_Frozen):
 
 class Recipe(_Frozen):
     format_version: Literal[1] = FORMAT_VERSION
-    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-    task: str
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$", max_length=200)
+    task: str = Field(max_length=100)
     demos: DemosConfig
     method: MethodConfig
     rl: RLConfig
@@ -82,7 +89,7 @@ class Recipe(_Frozen):
     eval: EvalConfig = EvalConfig()
     checkpoint: CheckpointConfig = CheckpointConfig()
     log_every: Annotated[int, Field(gt=0)] = 2_000
-    seeds: list[int] = [0]
+    seeds: list[Annotated[int, Field(ge=0, lt=2**32)]] = [0]
     device: Literal["auto", "cpu", "cuda"] = "auto"
     action_noise: Annotated[float, Field(ge=0)] | None = Field(
         default=None, description="σ of Gaussian noise the env adds to every action (default: the "
@@ -103,12 +110,12 @@ class Recipe(_Frozen):
 def parse_override(text: str) -> tuple[list[str], Any]:
     """Split ``a.b=value`` into a key path and a YAML-typed value."""
     if "=" not in text:
-        raise RecipeError(f"--set {text!r}: expected key=value, e.g. --set method.bce_weight=0.01")
+        raise RecipeError(f"--set {shorten(text)}: expected key=value, e.g. --set method.bce_weight=0.01")
     key, raw = text.split("=", 1)
     parts = key.strip().split(".")
     if not all(parts):
-        raise RecipeError(f"--set {text!r}: empty key segment; write e.g. method.bce_weight=0.01")
-    return parts, yaml.safe_load(raw) if raw.strip() else ""
+        raise RecipeError(f"--set {shorten(text)}: empty key segment; write e.g. method.bce_weight=0.01")
+    return parts, parse_yaml(raw, f"--set {shorten(text)}") if raw.strip() else ""
 
 
 def apply_overrides(raw: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
@@ -153,7 +160,7 @@ def _walk(loc: tuple[Any, ...]) -> tuple[str, type[BaseModel] | None]:
         if tagged:
             model, candidates = tagged[0], []
             continue
-        shown.append(part)
+        shown.append(part if len(part) <= 60 else f"{part[:45]}…")
         field = model.model_fields.get(part) if model is not None else None
         if i == len(loc) - 1:
             break
@@ -176,9 +183,9 @@ def _describe(err: ValidationError, source: str) -> str:
     if e["type"] in ("union_tag_invalid", "union_tag_not_found"):
         ctx = e.get("ctx", {})
         tag_key = str(ctx.get("discriminator", "name")).strip("'")
-        return (f"{source}: key '{key}.{tag_key}': {ctx.get('tag', 'missing')!r} is not one of "
-                f"{ctx.get('expected_tags', '?')}; run `difo methods` for the choices")
-    return f"{source}: key '{key}': {e['msg']} (got {e.get('input')!r})"
+        return (f"{source}: key '{key}.{tag_key}': {shorten(ctx.get('tag', 'missing'))} is not one "
+                f"of {ctx.get('expected_tags', '?')}; run `difo methods` for the choices")
+    return f"{source}: key '{key}': {e['msg']} (got {shorten(e.get('input'))})"
 
 
 def _check_method_fits(recipe: Recipe, source: str) -> None:
@@ -209,22 +216,112 @@ def validate(raw: Any, source: str) -> Recipe:
     return recipe
 
 
+MAX_YAML_BYTES = 1_000_000  # a recipe is a few kB
+MAX_YAML_NODES = 20_000  # scalars, lists and mappings after aliases are expanded (a recipe: ~150)
+
+
+class StrictLoader(yaml.SafeLoader):
+    """``SafeLoader`` that refuses duplicate mapping keys and documents whose aliases expand
+    to more than ``MAX_YAML_NODES`` nodes (a "billion laughs" bomb), checked on the composed
+    node graph before anything is constructed."""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        node = super().compose_node(parent, index)  # type: ignore[no-untyped-call]
+        if isinstance(node, yaml.MappingNode):
+            seen: set[tuple[str, str]] = set()
+            for key_node, _ in node.value:
+                if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = (key_node.tag, key_node.value)
+                if key in seen:
+                    raise yaml.MarkedYAMLError(
+                        "while reading a mapping", node.start_mark,
+                        f"duplicate key {shorten(key_node.value, 60)}; keep one of them", key_node.start_mark)
+                seen.add(key)
+        return node
+
+    def compose_document(self) -> Any:
+        node = super().compose_document()  # type: ignore[no-untyped-call]
+        _check_expansion(node)
+        return node
+
+
+def _check_expansion(root: Any) -> None:
+    """Count the nodes of ``root`` with every alias expanded (memoised, so it is linear in the
+    distinct nodes); refuse recursive aliases and expansions beyond ``MAX_YAML_NODES``."""
+    sizes: dict[int, int] = {}
+    on_path: set[int] = set()
+
+    def size(node: Any) -> int:
+        if id(node) in sizes:
+            return sizes[id(node)]
+        if id(node) in on_path:
+            raise yaml.MarkedYAMLError("while expanding aliases", None,
+                                       "an alias refers to a node that contains it", node.start_mark)
+        on_path.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            children = [n for pair in node.value for n in pair]
+        elif isinstance(node, yaml.SequenceNode):
+            children = list(node.value)
+        else:
+            children = []
+        total = 1
+        for child in children:
+            total += size(child)
+            if total > MAX_YAML_NODES:
+                raise yaml.MarkedYAMLError(
+                    "while expanding aliases", None, f"the document expands to more than "
+                    f"{MAX_YAML_NODES:,} values (an alias bomb?); write the values out", node.start_mark)
+        on_path.discard(id(node))
+        sizes[id(node)] = total
+        return total
+
+    if root is not None:
+        size(root)
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """YAML text through :class:`StrictLoader`; a RecipeError naming ``source`` and the line."""
+    try:
+        return yaml.load(text, Loader=StrictLoader)  # StrictLoader is a SafeLoader
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark else ""
+        problem = getattr(err, "problem", None) or str(err)
+        raise RecipeError(f"{source}:{where}: not valid YAML ({clip(problem, 200)})") from None
+    except RecursionError:
+        raise RecipeError(f"{source}: YAML nested too deeply to read; flatten it") from None
+
+
+def read_yaml(path: Path, what: str = "recipe") -> Any:
+    """A YAML file (at most ``MAX_YAML_BYTES``, UTF-8) parsed with :func:`parse_yaml`."""
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise RecipeError(f"{path}: cannot read the {what} ({err.strerror}); check the path and "
+                          "its permissions") from None
+    if len(data) > MAX_YAML_BYTES:
+        raise RecipeError(f"{path}: {len(data):,} bytes is too large for a {what} (at most "
+                          f"{MAX_YAML_BYTES:,}); is this the right file?")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise RecipeError(f"{path}: not UTF-8 text (invalid byte at offset {err.start}); save the "
+                          f"{what} as UTF-8 YAML") from None
+    return parse_yaml(text, str(path))
+
+
 def load(path: str | Path, overrides: list[str] | None = None) -> Recipe:
     """Read, override and validate a recipe file."""
     path = Path(path)
     if not path.is_file():
         raise RecipeError(f"{path}: recipe file not found; list the shipped ones with `ls recipes`")
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark else ""
-        raise RecipeError(f"{path}:{where}: not valid YAML ({getattr(err, 'problem', err)})") from None
+    raw = read_yaml(path)
     if overrides:
         if not isinstance(raw, dict):
             raise RecipeError(f"{path}: a recipe must be a YAML mapping of keys to values")
         raw = apply_overrides(raw, overrides)
-        return validate(raw, f"{path} (with --set {' '.join(overrides)})")
+        return validate(raw, f"{path} (with --set {clip(' '.join(overrides), 120)})")
     return validate(raw, str(path))
 
 

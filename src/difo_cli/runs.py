@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from difo_cli import __version__, recipes
-from difo_cli.errors import RunError
+from difo_cli.errors import RunError, clip
 from difo_cli.files import atomic_dir, atomic_write_bytes
 from difo_cli.recipes import Recipe
 from difo_cli.versions import git_revision, package_versions
@@ -40,6 +40,38 @@ def atomic_torch_save(obj: Any, path: Path) -> None:
     buf = io.BytesIO()
     torch.save(obj, buf)
     atomic_write_bytes(path, buf.getvalue())
+
+
+def _damaged(path: Path, what: str) -> RunError:
+    return RunError(f"{path}: damaged or not a difo file ({clip(what, 120)}); restore it from a backup "
+                    "or remove the run directory and train it again")
+
+
+def read_json(path: Path) -> Any:
+    """A JSON file of a run directory, or a RunError that names it as damaged."""
+    try:
+        return json.loads(path.read_bytes().decode("utf-8"))
+    except OSError as err:
+        raise RunError(f"{path}: cannot read it ({err.strerror})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise _damaged(path, f"not JSON: {err}") from None
+
+
+def load_tensors(path: Path, map_location: str = "cpu") -> Any:
+    """``torch.load(weights_only=True)``: tensors and plain containers only, never a pickled
+    object; a file that is anything else (damaged, truncated, a pickle with a payload) is a
+    RunError naming it."""
+    import warnings
+
+    try:
+        with warnings.catch_warnings():  # torch warns about the pickle protocol of foreign files
+            warnings.simplefilter("ignore")
+            return torch.load(path, map_location=map_location, weights_only=True)
+    except OSError as err:
+        raise RunError(f"{path}: cannot read it ({err.strerror})") from None
+    except Exception as err:  # torch raises UnpicklingError, RuntimeError, EOFError, ... here
+        raise _damaged(path, f"not a plain tensor checkpoint: {type(err).__name__}: "
+                             f"{str(err).splitlines()[0] if str(err) else ''}") from None
 
 
 def resolve_device(device: str) -> str:
@@ -115,7 +147,16 @@ class RunDir:
         return recipes.load(self.path / "recipe.yaml")
 
     def meta(self) -> dict[str, Any]:
-        return json.loads((self.path / "meta.json").read_text())
+        meta = read_json(self.path / "meta.json")
+        if not isinstance(meta, dict) or not isinstance(meta.get("status"), str):
+            raise _damaged(self.path / "meta.json", "not a JSON object with a 'status'")
+        return meta
+
+    def seed(self) -> int:
+        seed = self.meta().get("seed")
+        if not isinstance(seed, int) or isinstance(seed, bool):
+            raise _damaged(self.path / "meta.json", "no integer 'seed'")
+        return seed
 
     def write_meta(self, meta: dict[str, Any]) -> None:
         atomic_write_text(self.path / "meta.json", json.dumps(meta, indent=2) + "\n")
@@ -178,7 +219,8 @@ class RunDir:
         this host) is ``stopped``: killed, or its machine went down."""
         meta = self.meta()
         status = str(meta["status"])
-        if status == "running" and meta.get("host") == socket.gethostname() and "pid" in meta:
+        pid = meta.get("pid")
+        if status == "running" and meta.get("host") == socket.gethostname() and isinstance(pid, int):
             stat = Path(f"/proc/{int(meta['pid'])}/stat")
             try:
                 os.kill(int(meta["pid"]), 0)
@@ -222,13 +264,38 @@ class RunDir:
             raise RunError(f"{self.path}: no resume point (checkpoints/resume/); the run stopped "
                            "before its first one (recipe key checkpoint.every); train it again")
 
+    def check_resume_point(self) -> None:
+        """Every file of the resume point readable (tensors loaded with ``weights_only``, the
+        arrays' zip checked entry by entry), before a resume writes anything."""
+        import zipfile
+
+        self.require_resume_point()
+        where = self.checkpoint_dir(self.RESUME)
+        state = read_json(where / "state.json")
+        if not isinstance(state, dict) or not isinstance(state.get("step"), int):
+            raise _damaged(where / "state.json", "no integer 'step'")
+        load_tensors(where / "state.pt")
+        try:
+            with zipfile.ZipFile(where / "arrays.npz") as z:
+                bad = z.testzip()
+        except (OSError, zipfile.BadZipFile, EOFError) as err:
+            raise _damaged(where / "arrays.npz", f"{type(err).__name__}: {err}") from None
+        if bad is not None:
+            raise _damaged(where / "arrays.npz", f"entry {bad} fails its checksum")
+
     def load_resume_point(self) -> tuple[dict[str, Any], dict[str, np.ndarray], dict[str, Any]]:
         self.require_resume_point()
         where = self.checkpoint_dir(self.RESUME)
-        tensors = torch.load(where / "state.pt", map_location="cpu", weights_only=True)
-        with np.load(where / "arrays.npz", allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-        return tensors, arrays, json.loads((where / "state.json").read_text())
+        tensors = load_tensors(where / "state.pt")
+        try:
+            with np.load(where / "arrays.npz", allow_pickle=False) as z:
+                arrays = {k: z[k] for k in z.files}
+        except Exception as err:  # BadZipFile, ValueError (pickled objects), EOFError, zlib.error
+            raise _damaged(where / "arrays.npz", f"{type(err).__name__}: {err}") from None
+        state = read_json(where / "state.json")
+        if not isinstance(state, dict) or not isinstance(state.get("step"), int):
+            raise _damaged(where / "state.json", "no integer 'step'")
+        return tensors, arrays, state
 
     def rewind(self, step: int, unit: str) -> None:
         """Forget what was recorded after ``step``: metrics and eval rows, TensorBoard events,
@@ -250,11 +317,33 @@ class RunDir:
 
     def metrics(self) -> list[dict[str, Any]]:
         path = self.path / "metrics.jsonl"
-        return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+        if not path.exists():
+            return []
+        rows = []
+        try:
+            lines = path.read_bytes().decode("utf-8").splitlines()
+        except UnicodeDecodeError as err:
+            raise _damaged(path, f"not UTF-8: {err}") from None
+        for i, line in enumerate(lines):
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError as err:
+                raise _damaged(path, f"line {i + 1} is not JSON: {err}") from None
+            if not isinstance(row, dict):
+                raise _damaged(path, f"line {i + 1} is not a JSON object")
+            rows.append(row)
+        return rows
 
     def evals(self) -> list[dict[str, float]]:
         path = self.path / "eval.csv"
         if not path.exists():
             return []
-        with open(path) as f:
-            return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        try:
+            with open(path, encoding="utf-8", newline="") as f:
+                rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        except (UnicodeDecodeError, ValueError, TypeError, csv.Error) as err:
+            raise _damaged(path, f"{type(err).__name__}: {err}") from None
+        unit = [c for c in PROGRESS_COLUMNS if rows and c in rows[0]]
+        if rows and (not unit or not all(c in rows[0] for c in ("return_mean", "success_rate"))):
+            raise _damaged(path, f"its columns are not {PROGRESS_COLUMNS[0]}, {', '.join(EVAL_COLUMNS)}")
+        return rows

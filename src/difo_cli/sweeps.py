@@ -20,7 +20,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from difo_cli import recipes
-from difo_cli.errors import RecipeError, RunError
+from difo_cli.errors import RecipeError, RunError, clip, shorten
 from difo_cli.recipes import Recipe
 from difo_cli.runs import RunDir
 
@@ -29,11 +29,11 @@ class SweepSpec(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     format_version: Literal[1] = 1
-    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$", max_length=200)
     recipes: Annotated[list[str], Field(min_length=1)]
     grid: dict[str, Annotated[list[Any], Field(min_length=1)]] = {}
     variants: Annotated[list[dict[str, Any]], Field(min_length=1)] = [{}]
-    seeds: Annotated[list[int], Field(min_length=1)] = [0]
+    seeds: Annotated[list[Annotated[int, Field(ge=0, lt=2**32)]], Field(min_length=1)] = [0]
 
 
 @dataclass(frozen=True)
@@ -48,16 +48,14 @@ class SweepPoint:
 def load_spec(path: Path) -> SweepSpec:
     if not path.is_file():
         raise RecipeError(f"{path}: sweep spec not found; the shipped ones are in recipes/sweeps/")
+    raw = recipes.read_yaml(path, "sweep spec")
     try:
-        raw = yaml.safe_load(path.read_text())
         return SweepSpec.model_validate(raw)
-    except yaml.YAMLError as err:
-        raise RecipeError(f"{path}: not valid YAML ({getattr(err, 'problem', err)})") from None
     except ValidationError as err:
         e = err.errors()[0]
-        key = ".".join(str(p) for p in e["loc"])
-        raise RecipeError(f"{path}: key '{key}': {e['msg']}; keys are format_version, name, "
-                          "recipes, grid, seeds") from None
+        key = clip(".".join(str(p) for p in e["loc"]), 60)
+        raise RecipeError(f"{path}: key '{key}': {e['msg']} (got {shorten(e.get('input'))}); keys "
+                          "are format_version, name, recipes, grid, variants, seeds") from None
 
 
 def _override(key: str, value: Any) -> str:
@@ -120,5 +118,5 @@ def _runs_by_seed(folder: Path) -> dict[int, list[RunDir]]:
     if folder.is_dir():
         for path in sorted(p.parent for p in folder.glob("*/meta.json")):
             run = RunDir(path)
-            found.setdefault(int(run.meta()["seed"]), []).append(run)
+            found.setdefault(run.seed(), []).append(run)
     return found

@@ -16,6 +16,9 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 import numpy as np
+from gymnasium.utils import RecordConstructorArgs
+
+from difo_cli.envs.wrappers import goal_api_open, hide_compute_reward
 
 # Its observations are renderings: headless EGL unless the user chose a backend (the CLI does
 # the same for every command).
@@ -30,11 +33,16 @@ def fast_rendering(model: mujoco.MjModel) -> None:
     model.mat_reflectance[:] = 0
 
 
-class DrawerCloseEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
-    """Observations are (size, size, 3) uint8 frames; ``render()`` returns the same frame."""
+class DrawerCloseEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray], RecordConstructorArgs):
+    """Observations are (size, size, 3) uint8 frames, a new array each call; ``render()``
+    returns the same frame. Meta-World's ``compute_reward(action, obs)`` is hidden from outside
+    (SB3 would take it for the goal env API); the env's own step still computes its reward."""
 
     def __init__(self, size: int = 64, render_mode: str | None = None) -> None:
         from metaworld.envs.sawyer_drawer_close_v3 import SawyerDrawerCloseEnvV3
+
+        # Only the size: the frames are always rgb_array, whatever render_mode says.
+        RecordConstructorArgs.__init__(self, size=size)
 
         env = SawyerDrawerCloseEnvV3(render_mode="rgb_array", width=size, height=size, camera_name=CAMERA)
         env._partially_observable = False  # the state carries the goal, which the expert reads
@@ -43,24 +51,36 @@ class DrawerCloseEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
         env._set_task_called = True  # no benchmark task object: the env's own ranges
         fast_rendering(env.model)
         super().__init__(env)
+        hide_compute_reward(env)
         del render_mode  # always rgb_array: the frames are the observation
         self.observation_space = gym.spaces.Box(0, 255, (size, size, 3), np.uint8)
         self.state = np.zeros(39)
 
     def _image(self) -> np.ndarray:
+        # Several MuJoCo envs in one process each own a GL context, and only one is current:
+        # make this env's current before rendering (after another env made its own current, or
+        # closed it, the frame would come from the wrong context, black after a close).
+        renderer = self.env.unwrapped.mujoco_renderer  # type: ignore[attr-defined]
+        renderer._get_viewer("rgb_array").make_context_current()
         frame = np.asarray(self.env.render())
         return np.ascontiguousarray(frame[::-1])
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
-        if seed is not None:
-            self.env.unwrapped.seed(seed)  # type: ignore[attr-defined]  # its reset ignores seed
-        self.state, info = self.env.reset()
+        with goal_api_open(self.env):
+            if seed is not None:
+                self.env.unwrapped.seed(seed)  # type: ignore[attr-defined]  # its reset ignores seed
+            self.state, info = self.env.reset()
         return self._image(), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        self.state, rew, term, trunc, info = self.env.step(action)
+        with goal_api_open(self.env):
+            self.state, rew, term, trunc, info = self.env.step(action)
         return self._image(), float(rew), term, trunc, info
 
     def render(self) -> np.ndarray:  # type: ignore[override]
         return self._image()
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        hide_compute_reward(self.env)

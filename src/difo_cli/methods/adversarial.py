@@ -16,7 +16,6 @@ SB3's ``VecNormalize`` return scaling when the method asks for it (official note
 
 from __future__ import annotations
 
-from collections import defaultdict
 from typing import Any, Protocol
 
 import numpy as np
@@ -26,7 +25,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec
-from difo_cli.methods.base import AdversarialConfig, Discriminator, FrozenReward, TransitionBatch
+from difo_cli.methods.base import AdversarialConfig, Discriminator, FrozenReward, Stats, TransitionBatch
 from difo_cli.methods.recording import RESUME_STREAM, ProgressFn, Recorder, mean_or_nan
 from difo_cli.methods.resume import agent_state, replay_arrays, restore_agent, restore_replay
 from difo_cli.recipes import Recipe
@@ -35,6 +34,17 @@ from difo_cli.rl.evaluation import EvalResult
 from difo_cli.rl.relabel import RelabelingReplayBuffer
 from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv, TransitionHistory
 from difo_cli.runs import RunDir
+
+
+def accumulate(sums: Stats, stats: Stats) -> None:
+    """Add ``stats`` into ``sums`` on the device (no host synchronisation)."""
+    for k, v in stats.items():
+        sums[k] = sums[k] + v if k in sums else v
+
+
+def as_floats(sums: Stats, n: int) -> dict[str, float]:
+    """The means of accumulated stats, read from the device once."""
+    return {k: float(v) / n for k, v in sums.items()}
 
 
 class AgentTransitions(Protocol):
@@ -140,34 +150,31 @@ class AdversarialTrainer:
 
     def pretrain(self, model: FrozenReward) -> None:
         """``n_pretrain_steps`` steps on expert rows alone, then freeze."""
-        sums: dict[str, float] = defaultdict(float)
+        sums: Stats = {}
         for step in range(1, model.n_pretrain_steps + 1):
             loss, stats = model.expert_loss(self.expert.sample())
             self._step(loss)
-            for k, v in stats.items():
-                sums[k] += v
+            accumulate(sums, stats)
             if step % self.recipe.log_every == 0 or step == model.n_pretrain_steps:
                 n = step % self.recipe.log_every or self.recipe.log_every
-                self.recorder.write_metrics(0, {"pretrain/steps": step,
-                                                **{k: v / n for k, v in sums.items()}})
+                self.recorder.write_metrics(0, {"pretrain/steps": step, **as_floats(sums, n)})
                 self.recorder.report(0, float("nan"), float("nan"))
                 sums.clear()
         self.discriminator.requires_grad_(False)
         self.recorder.last_log_step = -1
 
-    def train_discriminator(self) -> dict[str, float]:
-        """``n_disc_updates_per_round`` steps; returns the mean of each stat."""
+    def train_discriminator(self) -> Stats:
+        """``n_disc_updates_per_round`` steps; returns the mean of each stat (on the device)."""
         if self.agent_transitions is None:
             raise RuntimeError("a frozen reward is not trained on agent data")
-        sums: dict[str, float] = defaultdict(float)
+        sums: Stats = {}
         n = self.config.n_disc_updates_per_round
         for _ in range(n):
             expert = self.expert.sample()
             agent = TransitionBatch(*self.agent_transitions.sample_obs_pairs(self.config.batch_size))
             loss, stats = self.discriminator.loss(expert, agent)
             self._step(loss)
-            for k, v in stats.items():
-                sums[k] += v
+            accumulate(sums, stats)
         return {k: v / n for k, v in sums.items()}
 
     def evaluate(self, steps: int) -> EvalResult:
@@ -196,7 +203,7 @@ class AdversarialTrainer:
                        "ret_rms/count": np.asarray(rms.count)}
         self.recorder.save_resume_point(steps, tensors, arrays, state)
 
-    def restore(self, run: RunDir) -> tuple[dict[str, float], int]:
+    def restore(self, run: RunDir) -> tuple[Stats, int]:
         """Continue from the run's resume point; returns the round callback's partial sums."""
         tensors, arrays, state = self.recorder.load_resume_point(run)
         restore_agent(self.agent, tensors["agent"])
@@ -252,7 +259,7 @@ class _RoundCallback(BaseCallback):
     def __init__(self, trainer: AdversarialTrainer) -> None:
         super().__init__()
         self.trainer = trainer
-        self.disc_sums: dict[str, float] = defaultdict(float)
+        self.disc_sums: Stats = {}
         self.disc_rounds = 0
 
     def _on_step(self) -> bool:
@@ -266,8 +273,7 @@ class _RoundCallback(BaseCallback):
         t, rec = self.trainer, self.trainer.recorder
         source = t.agent_transitions
         if source is not None and source.size() > 0 and t.config.n_disc_updates_per_round > 0:
-            for k, v in t.train_discriminator().items():
-                self.disc_sums[k] += v
+            accumulate(self.disc_sums, t.train_discriminator())
             self.disc_rounds += 1
         steps = self.num_timesteps
         if rec.log_due(steps):
@@ -275,6 +281,11 @@ class _RoundCallback(BaseCallback):
         if rec.eval_due(steps):
             t.evaluate(steps)
         rec.report(steps, *self._train_stats())
+        if isinstance(source, RelabelingReplayBuffer) and steps > t.agent.learning_starts:  # type: ignore[union-attr]
+            # SB3 trains next (same condition): its batches, relabelled by the discriminator
+            # that the round's updates just left, in one call.
+            rl = t.recipe.rl
+            source.prepare_round(rl.gradient_steps, rl.batch_size)  # type: ignore[union-attr]
 
     def _train_stats(self) -> tuple[float, float]:
         agent = self.trainer.agent
@@ -291,7 +302,7 @@ class _RoundCallback(BaseCallback):
             "train/learned_reward_mean": t.learned_reward_mean(),
             **{f"{t.recipe.rl.algo}/{k.split('/')[-1]}": float(v) for k, v in sb3.items()
                if k.startswith("train/")},
-            **{k: v / self.disc_rounds for k, v in self.disc_sums.items()},
+            **as_floats(self.disc_sums, self.disc_rounds),
         }
         self.disc_sums.clear()
         self.disc_rounds = 0

@@ -14,6 +14,10 @@ from torch import nn
 from difo_cli.data import ObsPairs, ObsSpace
 from difo_cli.diffusion.unet2d import ConvEncoder
 
+Stats = dict[str, torch.Tensor]
+"""Scalar training statistics as detached 0-d tensors: the trainer sums them on the device and
+reads them once per log interval, so a gradient step never waits for the device."""
+
 
 class TransitionBatch(NamedTuple):
     """A batch of state-only transitions: ``obs`` (B, *S), ``next_obs`` (B, *S), and
@@ -66,7 +70,7 @@ class Discriminator(nn.Module, ABC):
     @abstractmethod
     def loss(
         self, expert: TransitionBatch, agent: TransitionBatch
-    ) -> tuple[torch.Tensor, dict[str, float]]:
+    ) -> tuple[torch.Tensor, Stats]:
         """The training loss on equal-sized expert and agent batches, and scalar stats."""
 
     @abstractmethod
@@ -87,16 +91,16 @@ class FrozenReward(Discriminator):
     normalize_reward: bool
 
     @abstractmethod
-    def expert_loss(self, expert: TransitionBatch) -> tuple[torch.Tensor, dict[str, float]]:
+    def expert_loss(self, expert: TransitionBatch) -> tuple[torch.Tensor, Stats]:
         """The pre-training loss on an expert batch, and scalar stats."""
 
     def loss(
         self, expert: TransitionBatch, agent: TransitionBatch
-    ) -> tuple[torch.Tensor, dict[str, float]]:
+    ) -> tuple[torch.Tensor, Stats]:
         return self.expert_loss(expert)
 
 
-def bce_expert_vs_agent(logits: torch.Tensor, n_expert: int) -> tuple[torch.Tensor, dict[str, float]]:
+def bce_expert_vs_agent(logits: torch.Tensor, n_expert: int) -> tuple[torch.Tensor, Stats]:
     """BCE of (B,) logits whose first ``n_expert`` rows are expert (label 1) and the rest agent
     (label 0), with its accuracy stats (logit > 0 means 'expert')."""
     labels = torch.zeros_like(logits)
@@ -105,9 +109,9 @@ def bce_expert_vs_agent(logits: torch.Tensor, n_expert: int) -> tuple[torch.Tens
     with torch.no_grad():
         correct = ((logits > 0) == labels.bool()).float()
         stats = {
-            "disc/bce": bce.item(), "disc/accuracy": correct.mean().item(),
-            "disc/expert_accuracy": correct[:n_expert].mean().item(),
-            "disc/agent_accuracy": correct[n_expert:].mean().item(),
+            "disc/bce": bce.detach(), "disc/accuracy": correct.mean(),
+            "disc/expert_accuracy": correct[:n_expert].mean(),
+            "disc/agent_accuracy": correct[n_expert:].mean(),
         }
     return bce, stats
 
@@ -118,13 +122,13 @@ class BCEDiscriminator(Discriminator):
 
     def loss(
         self, expert: TransitionBatch, agent: TransitionBatch
-    ) -> tuple[torch.Tensor, dict[str, float]]:
+    ) -> tuple[torch.Tensor, Stats]:
         terminals = (None if expert.terminals is None or agent.terminals is None
                      else torch.cat([expert.terminals, agent.terminals]))
         logits = self.logits_expert_is_high(torch.cat([expert.obs, agent.obs]),
                                             torch.cat([expert.next_obs, agent.next_obs]), terminals)
         bce, stats = bce_expert_vs_agent(logits, len(expert.obs))
-        return bce, {"disc/loss": bce.item(), **stats}
+        return bce, {"disc/loss": bce.detach(), **stats}
 
 
 def mlp(in_dim: int, hidden: list[int], out_dim: int) -> nn.Sequential:

@@ -50,6 +50,7 @@ from difo_cli.methods.base import (
     Normalizer,
     ObsSpace,
     StateNormalizer,
+    Stats,
     TransitionBatch,
     bce_expert_vs_agent,
 )
@@ -204,7 +205,7 @@ class DifoDiscriminator(Discriminator):
 
     def loss(
         self, expert: TransitionBatch, agent: TransitionBatch
-    ) -> tuple[torch.Tensor, dict[str, float]]:
+    ) -> tuple[torch.Tensor, Stats]:
         n_e = len(expert.obs)
         obs = torch.cat([expert.obs, agent.obs])
         next_obs = torch.cat([expert.next_obs, agent.next_obs])
@@ -217,11 +218,11 @@ class DifoDiscriminator(Discriminator):
         total = self.config.mse_weight * mse + self.config.bce_weight * bce
         with torch.no_grad():
             stats = {
-                "disc/loss": total.item(), "disc/mse": mse.item(), **bce_stats,
-                "disc/loss_expert_label_on_expert": loss_expert[:n_e].mean().item(),
-                "disc/loss_agent_label_on_expert": loss_agent[:n_e].mean().item(),
-                "disc/loss_expert_label_on_agent": loss_expert[n_e:].mean().item(),
-                "disc/loss_agent_label_on_agent": loss_agent[n_e:].mean().item(),
+                "disc/loss": total.detach(), "disc/mse": mse.detach(), **bce_stats,
+                "disc/loss_expert_label_on_expert": loss_expert[:n_e].mean(),
+                "disc/loss_agent_label_on_expert": loss_agent[:n_e].mean(),
+                "disc/loss_expert_label_on_agent": loss_expert[n_e:].mean(),
+                "disc/loss_agent_label_on_agent": loss_agent[n_e:].mean(),
             }
         return total, stats
 

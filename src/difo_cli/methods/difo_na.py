@@ -26,7 +26,14 @@ import torch
 from pydantic import Field
 
 from difo_cli.diffusion.schedule import NoiseSchedule
-from difo_cli.methods.base import AdversarialConfig, FrozenReward, Normalizer, ObsSpace, TransitionBatch
+from difo_cli.methods.base import (
+    AdversarialConfig,
+    FrozenReward,
+    Normalizer,
+    ObsSpace,
+    Stats,
+    TransitionBatch,
+)
 from difo_cli.methods.difo import (
     EXPERT,
     PixelDenoiserConfig,
@@ -73,9 +80,9 @@ class DifoNaReward(FrozenReward):
         labels = torch.full((len(x0),), EXPERT, device=x0.device)
         return denoising_loss(self.denoiser, self.schedule, x0, cond, labels, t, torch.randn_like(x0))
 
-    def expert_loss(self, expert: TransitionBatch) -> tuple[torch.Tensor, dict[str, float]]:
+    def expert_loss(self, expert: TransitionBatch) -> tuple[torch.Tensor, Stats]:
         loss = self.expert_label_loss(expert.obs, expert.next_obs, 0, self.config.n_timesteps).mean()
-        return loss, {"pretrain/loss_expert_label_on_expert": loss.item()}
+        return loss, {"pretrain/loss_expert_label_on_expert": loss.detach()}
 
     def logits_expert_is_high(self, obs: torch.Tensor, next_obs: torch.Tensor,
                               terminals: torch.Tensor | None = None) -> torch.Tensor:

@@ -26,6 +26,7 @@ from difo_cli.methods.base import (
     Discriminator,
     Normalizer,
     ObsSpace,
+    Stats,
     TransitionBatch,
     input_net,
 )
@@ -54,7 +55,7 @@ class WaifoCritic(Discriminator):
 
     def loss(
         self, expert: TransitionBatch, agent: TransitionBatch
-    ) -> tuple[torch.Tensor, dict[str, float]]:
+    ) -> tuple[torch.Tensor, Stats]:
         x_e, x_a = self.features(expert.obs, expert.next_obs), self.features(agent.obs, agent.next_obs)
         f_e, f_a = self.net(x_e).squeeze(-1), self.net(x_a).squeeze(-1)
         n = min(len(f_e), len(f_a))
@@ -62,8 +63,8 @@ class WaifoCritic(Discriminator):
         regulariser = torch.relu(f_e[:n] - f_a[:n] - cost).pow(2).mean() / (4 * self.epsilon)
         distance = f_e.mean() - f_a.mean()
         total = -distance + regulariser
-        stats = {"disc/loss": total.item(), "disc/wasserstein": distance.item(),
-                 "disc/regulariser": regulariser.item()}
+        stats = {"disc/loss": total.detach(), "disc/wasserstein": distance.detach(),
+                 "disc/regulariser": regulariser.detach()}
         return total, stats
 
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor,

@@ -2,10 +2,17 @@
 
 SB3 stores the env reward in the buffer; every sampled batch has it replaced, so SAC never
 learns from the env reward and always from the latest discriminator.
+
+The discriminator does not change during a round's ``gradient_steps`` SAC updates, so the
+round's batches can be drawn up front and relabelled in one call (:meth:`prepare_round`):
+the same draws from NumPy's RNG in the same order, and the rewards the per-batch path gives
+them, but one reward pass over ``gradient_steps × batch_size`` rows instead of
+``gradient_steps`` small ones (issue 14: larger matrices run better on every backend).
 """
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -27,19 +34,46 @@ class RelabelingReplayBuffer(ReplayBuffer):
     """
 
     reward_fn: RewardFn | None = None
-    last_reward_mean: float = float("nan")
+    last_reward_mean: torch.Tensor | float = float("nan")
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._prepared: deque[ReplayBufferSamples] = deque()
+        self._drawing = False
 
     def _get_samples(self, batch_inds: np.ndarray, env: Any = None) -> ReplayBufferSamples:
         if env is not None:
             raise ValueError("RelabelingReplayBuffer needs raw observations; do not use VecNormalize")
         samples = super()._get_samples(batch_inds, env)
+        return samples if self._drawing else self._relabel([samples])[0]
+
+    def _relabel(self, batches: list[ReplayBufferSamples]) -> list[ReplayBufferSamples]:
+        """``batches`` with their rewards replaced, from one call of the reward function."""
         if self.reward_fn is None:
             raise RuntimeError("reward_fn is not set: the buffer would hand out env rewards")
         # SB3's sampled ``dones`` are done · (1 − timeout): terminations only.
-        rewards = self.reward_fn(samples.observations, samples.next_observations,
-                                 samples.dones.reshape(-1))
-        self.last_reward_mean = float(rewards.mean())
-        return samples._replace(rewards=rewards.reshape(-1, 1).to(samples.rewards.dtype))
+        rewards = self.reward_fn(torch.cat([b.observations for b in batches]),
+                                 torch.cat([b.next_observations for b in batches]),
+                                 torch.cat([b.dones for b in batches]).reshape(-1))
+        self.last_reward_mean = rewards.mean()
+        parts = rewards.reshape(-1, 1).split([len(b.observations) for b in batches])
+        return [b._replace(rewards=r.to(b.rewards.dtype)) for b, r in zip(batches, parts, strict=True)]
+
+    def prepare_round(self, n_batches: int, batch_size: int) -> None:
+        """Draw the next ``n_batches`` samples of ``batch_size`` now and relabel them together;
+        :meth:`sample` hands them out in order before drawing fresh ones."""
+        self._drawing = True
+        try:
+            batches = [ReplayBuffer.sample(self, batch_size) for _ in range(n_batches)]
+        finally:
+            self._drawing = False
+        self._prepared = deque(self._relabel(batches))
+
+    def sample(self, batch_size: int, env: Any = None) -> ReplayBufferSamples:
+        if self._prepared and len(self._prepared[0].observations) == batch_size:
+            return self._prepared.popleft()
+        self._prepared.clear()
+        return super().sample(batch_size, env)
 
     def sample_obs_pairs(self, batch_size: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Uniform (s, s', terminal) from all stored agent transitions, without rewards."""

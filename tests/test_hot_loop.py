@@ -1,0 +1,73 @@
+"""The adversarial SAC round: one reward pass for the round's batches, and no host–device
+synchronisation in difo's part of it (issue 14)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import pytest
+import torch
+
+from difo_cli import recipes
+from difo_cli.experiment import load_task_demos, make_trainer
+from difo_cli.methods.adversarial import AdversarialTrainer
+from difo_cli.rl.agents import SACConfig
+from difo_cli.rl.relabel import RelabelingReplayBuffer
+
+SMOKE = Path(__file__).resolve().parents[1] / "recipes" / "smoke"
+SYNCS = ("item", "tolist", "numpy", "cpu", "__float__", "__int__", "__bool__")
+
+
+@contextmanager
+def counting_syncs() -> Iterator[list[str]]:
+    """Every call that makes the host wait for a tensor's value."""
+    seen: list[str] = []
+    originals = {name: getattr(torch.Tensor, name) for name in SYNCS}
+
+    def counted(name: str) -> Any:
+        def call(self: torch.Tensor, *args: Any, **kwargs: Any) -> Any:
+            seen.append(name)
+            return originals[name](self, *args, **kwargs)
+        return call
+
+    try:
+        for name in SYNCS:
+            setattr(torch.Tensor, name, counted(name))
+        yield seen
+    finally:
+        for name, original in originals.items():
+            setattr(torch.Tensor, name, original)
+
+
+@pytest.mark.parametrize("method", ["difo", "gaifo", "waifo", "airlfo", "difo-uncond"])
+def test_one_reward_pass_per_round_and_no_syncs(method: str, datasets_root: Path) -> None:
+    recipe = recipes.load(SMOKE / f"sine-{method}.yaml", ["budget.env_steps=256", "eval.every=100000"])
+    task, demos = load_task_demos(recipe, datasets_root)
+    trainer = make_trainer(recipe, task, demos, 0, "cpu", None, None)
+    assert isinstance(trainer, AdversarialTrainer)
+    buffer = trainer.agent_transitions
+    assert isinstance(buffer, RelabelingReplayBuffer) and buffer.reward_fn is not None
+    calls: list[int] = []
+    reward_fn = buffer.reward_fn
+
+    def counted(o: torch.Tensor, n: torch.Tensor, d: torch.Tensor) -> torch.Tensor:
+        calls.append(len(o))
+        return reward_fn(o, n, d)
+
+    buffer.reward_fn = counted
+    trainer.learn()
+    rl = recipe.rl
+    assert isinstance(rl, SACConfig)
+    rounds_trained = trainer.agent._n_updates // rl.gradient_steps
+    assert rounds_trained > 5 and calls == [rl.gradient_steps * rl.batch_size] * rounds_trained
+    with counting_syncs() as syncs:
+        stats = trainer.train_discriminator()
+        buffer.prepare_round(rl.gradient_steps, rl.batch_size)
+        batches = [buffer.sample(rl.batch_size) for _ in range(rl.gradient_steps)]
+    assert syncs == [], f"host syncs in a round: {sorted(set(syncs))}"
+    assert all(isinstance(v, torch.Tensor) and v.dim() == 0 for v in stats.values())
+    assert len(batches) == rl.gradient_steps
+    trainer.close()
