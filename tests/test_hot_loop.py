@@ -71,3 +71,27 @@ def test_one_reward_pass_per_round_and_no_syncs(method: str, datasets_root: Path
     assert all(isinstance(v, torch.Tensor) and v.dim() == 0 for v in stats.values())
     assert len(batches) == rl.gradient_steps
     trainer.close()
+
+
+def test_bf16_precision_runs_the_discriminator_under_autocast(datasets_root: Path) -> None:
+    trainers = {}
+    for precision in ("fp32", "bf16"):
+        recipe = recipes.load(SMOKE / "sine-difo.yaml", [f"precision={precision}", "budget.env_steps=64"])
+        task, demos = load_task_demos(recipe, datasets_root)
+        torch.manual_seed(0)
+        trainers[precision] = make_trainer(recipe, task, demos, 0, "cpu", None, None)
+    obs = torch.rand(512, 1)
+    next_obs = (obs + 0.1 * torch.randn(512, 1)).clamp(0, 1)
+    rewards = {}
+    for precision, trainer in trainers.items():
+        assert isinstance(trainer, AdversarialTrainer)
+        torch.manual_seed(1)  # the same (t, ε) draws
+        rewards[precision] = trainer.reward(obs, next_obs, torch.zeros(512))
+    r32, r16 = rewards["fp32"], rewards["bf16"]
+    assert r16.dtype == torch.float32 and not torch.equal(r16, r32)  # bf16 matmuls did run
+    torch.testing.assert_close(r16, r32, rtol=0.05, atol=0.02)
+    trainers["bf16"].learn()
+    stats = trainers["bf16"].train_discriminator()
+    assert all(v.dtype == torch.float32 for v in stats.values())
+    for trainer in trainers.values():
+        trainer.close()

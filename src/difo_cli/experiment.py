@@ -112,6 +112,8 @@ def make_trainer(
 def _prepare(recipe: Recipe) -> str:
     """Per-process settings of a training run; returns its device."""
     device = resolve_device(recipe.device)
+    if recipe.precision == "bf16" and device == "cuda" and not torch.cuda.is_bf16_supported():
+        raise RunError("recipe key 'precision' is 'bf16' but this CUDA device has no bf16; use fp32")
     if recipe.torch_threads:
         torch.set_num_threads(recipe.torch_threads)
     # Weights that L2 decay or tiny gradients push below 1e-38 become subnormal, and CPU matmuls

@@ -91,6 +91,11 @@ class Recipe(_Frozen):
     log_every: Annotated[int, Field(gt=0)] = 2_000
     seeds: list[Annotated[int, Field(ge=0, lt=2**32)]] = [0]
     device: Literal["auto", "cpu", "cuda"] = "auto"
+    precision: Literal["fp32", "bf16"] = Field(
+        default="fp32", description="Numeric precision of the discriminator's passes (training and "
+        "reward): bf16 autocast runs ~3× faster on CPUs with AMX and on bf16 CUDA devices; "
+        "fp32 until bf16 is shown not to change learning (issue 14)."
+    )
     action_noise: Annotated[float, Field(ge=0)] | None = Field(
         default=None, description="σ of Gaussian noise the env adds to every action (default: the "
         "task's own, 0 except antmaze-noisy's 0.5)."

@@ -37,9 +37,9 @@ from difo_cli.runs import RunDir
 
 
 def accumulate(sums: Stats, stats: Stats) -> None:
-    """Add ``stats`` into ``sums`` on the device (no host synchronisation)."""
+    """Add ``stats`` into ``sums`` on the device (no host synchronisation), in fp32."""
     for k, v in stats.items():
-        sums[k] = sums[k] + v if k in sums else v
+        sums[k] = sums[k] + v.float() if k in sums else v.float()
 
 
 def as_floats(sums: Stats, n: int) -> dict[str, float]:
@@ -101,7 +101,7 @@ class AdversarialTrainer:
             raise ValueError("adversarial training needs an adversarial method, budget.env_steps "
                              "and rl.algo sac or ppo")
         self.recipe, self.task, self.total_steps = recipe, task, recipe.budget.env_steps
-        self.seed = seed
+        self.seed, self.device_type = seed, torch.device(device).type
         self.resumed = False
         self.config: AdversarialConfig = config
         self.discriminator = discriminator.to(device)
@@ -130,12 +130,17 @@ class AdversarialTrainer:
             self.agent_transitions = venv.history
         self.venv = venv
 
+    def precision(self) -> torch.autocast:
+        """bf16 autocast for the discriminator's passes when the recipe asks for it (matmuls in
+        bf16, parameters, optimiser state and reductions in fp32)."""
+        return torch.autocast(self.device_type, torch.bfloat16, enabled=self.recipe.precision == "bf16")
+
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
         self.discriminator.eval()
-        with torch.no_grad():
+        with torch.no_grad(), self.precision():
             r = self.discriminator.reward(obs, next_obs, terminals)
         self.discriminator.train()
-        return r
+        return r.float()
 
     def learned_reward_mean(self) -> float:
         """Mean learned reward (before any normalisation) of the last SAC batch or env step."""
@@ -152,7 +157,8 @@ class AdversarialTrainer:
         """``n_pretrain_steps`` steps on expert rows alone, then freeze."""
         sums: Stats = {}
         for step in range(1, model.n_pretrain_steps + 1):
-            loss, stats = model.expert_loss(self.expert.sample())
+            with self.precision():
+                loss, stats = model.expert_loss(self.expert.sample())
             self._step(loss)
             accumulate(sums, stats)
             if step % self.recipe.log_every == 0 or step == model.n_pretrain_steps:
@@ -172,7 +178,8 @@ class AdversarialTrainer:
         for _ in range(n):
             expert = self.expert.sample()
             agent = TransitionBatch(*self.agent_transitions.sample_obs_pairs(self.config.batch_size))
-            loss, stats = self.discriminator.loss(expert, agent)
+            with self.precision():
+                loss, stats = self.discriminator.loss(expert, agent)
             self._step(loss)
             accumulate(sums, stats)
         return {k: v / n for k, v in sums.items()}
