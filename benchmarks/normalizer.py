@@ -17,7 +17,7 @@ from pathlib import Path
 
 import torch
 
-from difo_cli.envs.random_policy import random_policy_pairs
+from difo_cli.envs.rollout import random_policy_pairs
 from difo_cli.experiment import load_task_demos
 from difo_cli.methods.adversarial import ExpertSampler
 from difo_cli.methods.base import StateNormalizer, TransitionBatch

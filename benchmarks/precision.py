@@ -19,6 +19,7 @@ import numpy as np
 import torch
 from scipy.stats import spearmanr
 
+from difo_cli.envs.rollout import rollout_pairs
 from difo_cli.experiment import load_discriminator, load_policy
 from difo_cli.runs import RunDir
 
@@ -30,19 +31,11 @@ def agent_transitions(run: RunDir, seed: int) -> tuple[np.ndarray, np.ndarray]:
     agent = load_policy(run, "last", n_envs=8, seed=seed)
     venv = agent.get_env()
     assert venv is not None
-    obs, nxt = [], []
-    current = venv.reset()
-    while sum(len(o) for o in obs) < N:
-        actions, _ = agent.predict(current, deterministic=False)
-        new, _, dones, infos = venv.step(actions)
-        successor = np.array(new, copy=True)
-        for i in np.flatnonzero(dones):
-            successor[i] = infos[i]["terminal_observation"]
-        obs.append(np.array(current, copy=True))
-        nxt.append(successor)
-        current = new
-    venv.close()
-    return np.concatenate(obs)[:N], np.concatenate(nxt)[:N]
+    try:
+        pairs = rollout_pairs(venv, lambda o: agent.predict(o, deterministic=False)[0], N // 8)
+    finally:
+        venv.close()
+    return pairs.obs, pairs.next_obs
 
 
 def rewards(model: torch.nn.Module, obs: torch.Tensor, nxt: torch.Tensor, bf16: bool, seed: int

@@ -438,9 +438,10 @@ departures:
     paper: Walker2d-v4
     recipe: Walker2d-v5
     reason: >-
-      not a recipe value (the registry's; left to the lead): the shipped expert and demo are
-      v5, which gives both feet v4's left-foot friction (Gymnasium issue 477); Walker2d-v4 is still
-      registered, so switching means changing the registry and recollecting the demo
+      kept v5 (the task registry's value): v5 fixes v4's asymmetric foot friction (both feet get
+      the left foot's, Gymnasium issue 477) and is the version Gymnasium maintains; the shipped
+      PPO expert and its demo are v5. The dynamics differ only at the right foot's contacts, so
+      returns stay comparable with the paper's v4 numbers at the level of our evidence
   - recipes: [recipes/fetchpush.yaml, recipes/fetchpush/*.yaml]
     key: task.env_id
     paper: FetchPush-v2

@@ -407,6 +407,18 @@ def test_sweep_and_parallel_seeds_check_demos_before_any_worker(roots: tuple[Pat
                    "observations contain NaN", (*roots, tmp_path))
 
 
+def hostile_bytes(rng: np.random.Generator, valid: bytes, kind: int, noise_len: int) -> bytes:
+    """Kind 0: random bytes; 1: ``valid`` with a few bytes flipped; 2: ``valid`` cut short."""
+    if kind == 0:
+        return rng.integers(0, 256, rng.integers(0, noise_len)).astype(np.uint8).tobytes()
+    if kind == 1:
+        arr = np.frombuffer(valid, np.uint8).copy()
+        idx = rng.integers(0, len(arr), rng.integers(1, 8))
+        arr[idx] = rng.integers(0, 256, len(idx))
+        return arr.tobytes()
+    return valid[: rng.integers(0, len(valid))]
+
+
 def test_random_bytes_as_a_recipe(roots: tuple[Path, Path], tmp_path: Path) -> None:
     """Property: random bytes, and a real recipe with random bytes flipped or cut, always give
     exit 2 and one line (``budget.env_steps=0`` keeps any survivor from training)."""
@@ -414,15 +426,7 @@ def test_random_bytes_as_a_recipe(roots: tuple[Path, Path], tmp_path: Path) -> N
     valid = SINE.read_bytes()
     before = snapshot(*roots)
     for i in range(60):
-        if i % 3 == 0:
-            blob = rng.integers(0, 256, rng.integers(0, 400)).astype(np.uint8).tobytes()
-        elif i % 3 == 1:
-            arr = np.frombuffer(valid, np.uint8).copy()
-            idx = rng.integers(0, len(arr), rng.integers(1, 8))
-            arr[idx] = rng.integers(0, 256, len(idx))
-            blob = arr.tobytes()
-        else:
-            blob = valid[: rng.integers(0, len(valid))]
+        blob = hostile_bytes(rng, valid, i % 3, 400)
         path = _write(tmp_path / f"r{i}.yaml", blob)
         code, out = invoke(*train_args(roots, path, "budget.env_steps=0"))
         assert code == 2, (blob, out)
@@ -442,19 +446,10 @@ def test_random_bytes_as_an_npz(roots: tuple[Path, Path], tmp_path: Path) -> Non
     sources = [good, compressed.read_bytes()]
     before = snapshot(*roots)
     for i in range(60):
-        src = sources[i % 2]
         kind = i % 3
-        if kind == 0:
-            blob = rng.integers(0, 256, rng.integers(0, 600)).astype(np.uint8).tobytes()
-            if i % 2:
-                blob = b"PK\x03\x04" + blob  # looks like a zip
-        elif kind == 1:
-            arr = np.frombuffer(src, np.uint8).copy()
-            idx = rng.integers(0, len(arr), rng.integers(1, 6))
-            arr[idx] = rng.integers(0, 256, len(idx))
-            blob = arr.tobytes()
-        else:
-            blob = src[: rng.integers(0, len(src))]
+        blob = hostile_bytes(rng, sources[i % 2], kind, 600)
+        if kind == 0 and i % 2:
+            blob = b"PK\x03\x04" + blob  # looks like a zip
         path = _write(tmp_path / f"d{i}.npz", blob)
         code, out = invoke(*train_args(roots, SINE, f"demos.dataset={path}", "demos.n_trajectories=99"))
         assert code == 2, (i, out)
