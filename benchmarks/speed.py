@@ -37,8 +37,8 @@ from difo_cli.runs import resolve_device, seed_everything
 WHERE = {  # backend: {label: (file suffix, function)}
     "sac": {
         "discriminator steps": ("methods/adversarial.py", "train_discriminator"),
-        "SAC gradient steps (incl. relabelling)": ("sac/sac.py", "train"),
-        "  of which reward relabelling": ("rl/relabel.py", "_get_samples"),
+        "reward relabelling (one call per round)": ("rl/relabel.py", "_relabel"),
+        "SAC gradient steps": ("sac/sac.py", "train"),
         "rollouts (env steps, policy, callback)": ("common/off_policy_algorithm.py", "collect_rollouts"),
         "final 1-episode evaluation": ("rl/evaluation.py", "evaluate"),
     },
@@ -46,7 +46,7 @@ WHERE = {  # backend: {label: (file suffix, function)}
         "discriminator steps": ("methods/adversarial.py", "train_discriminator"),
         "PPO epochs": ("ppo/ppo.py", "train"),
         "rollouts (env steps, policy, callback)": ("common/on_policy_algorithm.py", "collect_rollouts"),
-        "  of which learned rewards": ("methods/adversarial.py", "reward"),
+        "learned rewards": ("methods/adversarial.py", "reward"),
         "final 1-episode evaluation": ("rl/evaluation.py", "evaluate"),
     },
 }
@@ -79,9 +79,10 @@ def difo(recipe: recipes.Recipe, steps: int, device: str, profile: bool) -> tupl
     return steps / elapsed, (pstats.Stats(prof) if prof else None)
 
 
-def load(path: Path, steps: int, round_size: int | None = None) -> recipes.Recipe:
+def load(path: Path, steps: int, round_size: int | None = None, extra: list[str] | None = None
+         ) -> recipes.Recipe:
     # One evaluation episode at the very end: the comparison is about the training loop.
-    overrides = [f"budget.env_steps={steps}", f"eval.every={10 * steps}", "eval.episodes=1"]
+    overrides = [f"budget.env_steps={steps}", f"eval.every={10 * steps}", "eval.episodes=1", *(extra or [])]
     recipe = recipes.load(path, overrides)
     if round_size is not None and recipe.rl.algo == "ppo":
         rl, method = recipe.rl, recipe.method
@@ -115,6 +116,8 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=12_800)
     parser.add_argument("--threads", type=int, default=None)
     parser.add_argument("--rounds-of", type=int, default=None, help="PPO transitions per round")
+    parser.add_argument("--precision", nargs="+", default=["fp32"], choices=["fp32", "bf16"],
+                        help="DIFO measured once per precision, beside the same plain-RL run")
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -124,25 +127,27 @@ def main() -> None:
     recipe = load(args.recipe[0], args.steps, args.rounds_of)
     device = resolve_device(recipe.device)
     base = plain_rl(recipe, args.steps, device)
-    ours, _ = difo(recipe, args.steps, device, profile=False)
-    _, stats = difo(recipe, args.steps, device, profile=True)
     algo = recipe.rl.algo.upper()
     print(f"recipe {args.recipe[0]}, {args.steps} env steps, device {device}, "
           f"torch threads {torch.get_num_threads()}")
     print(f"plain {algo} (true reward): {base:8.1f} env steps/s")
-    print(f"DIFO-{algo}               : {ours:8.1f} env steps/s")
-    print(f"ratio DIFO / {algo}       : {ours / base:8.2f}")
+    for precision in args.precision:
+        ours, _ = difo(load(args.recipe[0], args.steps, args.rounds_of, [f"precision={precision}"]),
+                       args.steps, device, profile=False)
+        print(f"DIFO-{algo} ({precision})        : {ours:8.1f} env steps/s, ratio {ours / base:.2f}")
+    _, stats = difo(load(args.recipe[0], args.steps, args.rounds_of, [f"precision={args.precision[0]}"]),
+                    args.steps, device, profile=True)
     assert stats is not None
     total = stats.total_tt  # type: ignore[attr-defined]
-    print(f"where DIFO's time goes (profiled run, {total:.1f} s):")
+    print(f"where DIFO's time goes ({args.precision[0]}, profiled run, {total:.1f} s):")
     cum = {label: sum(v[3] for k, v in stats.stats.items()  # type: ignore[attr-defined]
                       if k[0].endswith(suffix) and k[2] == func)
            for label, (suffix, func) in WHERE[recipe.rl.algo].items()}
-    # SB3 runs the discriminator steps inside collect_rollouts (the end-of-rollout callback).
-    cum["  env steps + policy inference"] = (cum["rollouts (env steps, policy, callback)"]
-                                             - cum["discriminator steps"]
-                                             - cum.get("  of which learned rewards", 0.0))
-    del cum["rollouts (env steps, policy, callback)"]
+    # SB3 runs the discriminator steps, SAC's round relabelling and PPO's learned rewards inside
+    # collect_rollouts (the end-of-rollout callback and the reward wrapper).
+    inside = ("discriminator steps", "reward relabelling (one call per round)", "learned rewards")
+    cum["env steps + policy inference"] = (cum.pop("rollouts (env steps, policy, callback)")
+                                           - sum(cum.get(k, 0.0) for k in inside))
     for label, seconds in cum.items():
         print(f"  {label:42s} {seconds:7.1f} s  ({seconds / total:5.1%})")
 
