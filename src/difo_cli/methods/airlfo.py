@@ -4,7 +4,8 @@ A shaped, state-only reward f(s, s') = g(s) + γ·(1 − d)·h(s') − h(s) is t
 logit, trained with binary cross-entropy (expert = 1, agent = 0); the policy's reward is
 f(s, s'). d is 1 where s' ends the episode by termination (not by a time limit): there is no
 future after a terminal state, so its potential is dropped, as ``imitation``'s shaped reward
-net does (CarRacing ends early on a finished lap; Sine's one step always ends).
+net does (CarRacing ends early on a finished lap). On a one-step task every s' is terminal, so
+f = g(s) − h(s) cannot see s' at all: this state-only AIRL has nothing to imitate on Sine.
 
 AIRL's discriminator is D = exp(f) / (exp(f) + π(a|s)), i.e. logit f − log π(a|s), which needs
 the action. Expert rows have no actions in learning from observation (the authors' code reads
