@@ -20,6 +20,7 @@ from typing import Any, Protocol
 
 import numpy as np
 import torch
+from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
@@ -288,11 +289,12 @@ class _RoundCallback(BaseCallback):
         if rec.eval_due(steps):
             t.evaluate(steps)
         rec.report(steps, *self._train_stats())
-        if isinstance(source, RelabelingReplayBuffer) and steps > t.agent.learning_starts:  # type: ignore[union-attr]
-            # SB3 trains next (same condition): its batches, relabelled by the discriminator
-            # that the round's updates just left, in one call.
-            rl = t.recipe.rl
-            source.prepare_round(rl.gradient_steps, rl.batch_size)  # type: ignore[union-attr]
+        agent = t.agent
+        if isinstance(source, RelabelingReplayBuffer) and isinstance(agent, SAC) \
+                and steps > agent.learning_starts:
+            # SB3 trains next (same condition, same counts): its batches, relabelled by the
+            # discriminator that the round's updates just left, in one call.
+            source.prepare_round(agent.gradient_steps, agent.batch_size)
 
     def _train_stats(self) -> tuple[float, float]:
         agent = self.trainer.agent
