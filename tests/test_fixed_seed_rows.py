@@ -1,0 +1,72 @@
+"""Refactors must not change behaviour: every method's fixed-seed smoke run on sine (SAC and PPO
+for the discriminator methods, their own loop for BC and BCO) writes the same metrics and eval rows as the golden file
+recorded before the harness refactor (timing columns aside).
+
+Floating-point results repeat bit for bit only on the same CPU kernels, so the golden file
+records the torch build and CPU capability it was made with and the test compares only there.
+To re-record after a change that is *meant* to alter results:
+``DIFO_WRITE_GOLDEN=1 pytest tests/test_fixed_seed_rows.py`` (and say why in the commit).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import pytest
+import torch
+
+from difo_cli import recipes
+from difo_cli.experiment import train
+from difo_cli.methods.registry import METHODS
+
+ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = Path(__file__).parent / "golden" / "fixed_seed_rows.json"
+TIMING = {"wall_s", "train/steps_per_s"}
+PPO = ("rl={algo: ppo, n_envs: 4, n_steps: 16, batch_size: 32, n_epochs: 2, "
+       "net_arch: [32, 32], disc_buffer_size: 1000}")
+ADVERSARIAL = sorted(n for n, m in METHODS.items() if m.discriminator_cls is not None)
+CASES = [(name, algo) for name in ADVERSARIAL for algo in ("sac", "ppo")] + [
+    (name, "own") for name in sorted(set(METHODS) - set(ADVERSARIAL))  # BC's and BCO's own loops
+]
+
+
+def platform() -> dict[str, str]:
+    return {"torch": torch.__version__, "cpu": torch.backends.cpu.get_cpu_capability()}
+
+
+def rows_of(name: str, algo: str, datasets_root: Path, runs_root: Path) -> dict[str, Any]:
+    overrides = ["torch_threads=1", "precision=fp32", *([PPO] if algo == "ppo" else [])]
+    recipe = recipes.load(ROOT / "recipes" / "smoke" / f"sine-{name}.yaml", overrides)
+    run, _ = train(recipe, 0, runs_root, datasets_root, "pytest")
+    metrics = [{k: v for k, v in row.items() if k not in TIMING} for row in run.metrics()]
+    evals = [{k: v for k, v in row.items() if k not in TIMING} for row in run.evals()]
+    return json.loads(json.dumps({"metrics": metrics, "eval": evals}))
+
+
+def read_golden() -> dict[str, Any]:
+    return json.loads(GOLDEN.read_text()) if GOLDEN.exists() else {"platform": platform(), "runs": {}}
+
+
+@pytest.mark.parametrize(("name", "algo"), CASES)
+def test_fixed_seed_rows_match_the_golden_file(name: str, algo: str, datasets_root: Path,
+                                              tmp_path: Path) -> None:
+    key = f"{name}-{algo}"
+    got = rows_of(name, algo, datasets_root, tmp_path)
+    if os.environ.get("DIFO_WRITE_GOLDEN") == "1":
+        golden = read_golden()
+        golden["platform"] = platform()
+        golden["runs"][key] = got
+        GOLDEN.parent.mkdir(exist_ok=True)
+        GOLDEN.write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
+        return
+    golden = read_golden()
+    if golden["platform"] != platform():
+        pytest.skip(f"golden rows were recorded on {golden['platform']}, this is {platform()}")
+    assert key in golden["runs"], f"no golden rows for {key}: record them (see the module docstring)"
+    want = golden["runs"][key]
+    assert len(got["metrics"]) == len(want["metrics"]) and len(got["eval"]) == len(want["eval"])
+    for i, (g, w) in enumerate(zip(got["metrics"] + got["eval"], want["metrics"] + want["eval"], strict=True)):
+        assert json.dumps(g, sort_keys=True) == json.dumps(w, sort_keys=True), f"{key} row {i} changed"
