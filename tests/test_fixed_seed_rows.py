@@ -1,6 +1,6 @@
-"""Refactors must not change behaviour: every method's fixed-seed smoke run on sine (SAC and PPO
-for the discriminator methods, their own loop for BC and BCO) writes the same metrics and eval rows as the golden file
-recorded before the harness refactor (timing columns aside).
+"""Refactors must not change behaviour: every method's fixed-seed smoke run on sine (SAC and
+PPO for the discriminator methods, their own loop for BC and BCO) writes the same metrics and
+eval rows as the golden file recorded before the harness refactor (timing columns aside).
 
 Floating-point results repeat bit for bit only on the same CPU kernels, so the golden file
 records the torch build and CPU capability it was made with and the test compares only there.
@@ -68,5 +68,6 @@ def test_fixed_seed_rows_match_the_golden_file(name: str, algo: str, datasets_ro
     assert key in golden["runs"], f"no golden rows for {key}: record them (see the module docstring)"
     want = golden["runs"][key]
     assert len(got["metrics"]) == len(want["metrics"]) and len(got["eval"]) == len(want["eval"])
-    for i, (g, w) in enumerate(zip(got["metrics"] + got["eval"], want["metrics"] + want["eval"], strict=True)):
+    pairs = zip(got["metrics"] + got["eval"], want["metrics"] + want["eval"], strict=True)
+    for i, (g, w) in enumerate(pairs):
         assert json.dumps(g, sort_keys=True) == json.dumps(w, sort_keys=True), f"{key} row {i} changed"
