@@ -14,11 +14,11 @@ import resource
 from pathlib import Path
 
 from difo_cli import recipes
-from difo_cli.experiment import load_task_demos
 from difo_cli.methods.adversarial import AdversarialTrainer
 from difo_cli.methods.base import make_normalizer
 from difo_cli.methods.registry import METHODS
 from difo_cli.runs import resolve_device, seed_everything
+from difo_cli.workflows.inputs import load_task_demos
 
 
 def main() -> None:

@@ -18,11 +18,11 @@ from pathlib import Path
 import torch
 
 from difo_cli.envs.rollout import random_policy_pairs
-from difo_cli.experiment import load_task_demos
 from difo_cli.methods.adversarial import ExpertSampler
 from difo_cli.methods.base import StateNormalizer, TransitionBatch
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import load
+from difo_cli.workflows.inputs import load_task_demos
 
 ROOT = Path(__file__).resolve().parents[1]
 MAPS = {"before (floor 1e-3, no clamp)": {"floor_fraction": 0.0, "bound": float("inf")},

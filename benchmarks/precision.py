@@ -20,8 +20,9 @@ import torch
 from scipy.stats import spearmanr
 
 from difo_cli.envs.rollout import rollout_pairs
-from difo_cli.experiment import load_discriminator, load_policy
 from difo_cli.runs import RunDir
+from difo_cli.workflows.analysis import load_discriminator
+from difo_cli.workflows.evaluation import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 N = 4096

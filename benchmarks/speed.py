@@ -27,12 +27,12 @@ from pathlib import Path
 import torch
 
 from difo_cli import recipes
-from difo_cli.experiment import load_task_demos
 from difo_cli.methods.adversarial import AdversarialTrainer
 from difo_cli.methods.base import make_normalizer
 from difo_cli.methods.registry import METHODS
 from difo_cli.rl.agents import build_agent, make_vec_env
 from difo_cli.runs import resolve_device, seed_everything
+from difo_cli.workflows.inputs import load_task_demos
 
 WHERE = {  # backend: {label: (file suffix, function)}
     "sac": {

@@ -16,7 +16,7 @@ SMOKE = ROOT / "recipes" / "smoke"
 @pytest.fixture(scope="session")
 def datasets_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A datasets root with 2,000 Sine pairs and 3 PointMaze expert episodes."""
-    from difo_cli.experiment import collect_demos
+    from difo_cli.workflows.collection import collect_demos
 
     root = tmp_path_factory.mktemp("datasets")
     collect_demos("sine", 2000, 0, False, root, "pytest")

@@ -195,7 +195,7 @@ def test_demos_of_another_task_with_the_same_width_are_refused(roots: tuple[Path
 
 def test_npz_of_another_env_is_refused_and_allowed_when_asked(roots: tuple[Path, Path],
                                                               tmp_path: Path) -> None:
-    from difo_cli.experiment import load_task_demos
+    from difo_cli.workflows.inputs import load_task_demos
 
     meta = np.array(json.dumps({"env_id": "Other-v0"}))
     path = _npz(tmp_path / "other.npz", obs=_sine_obs(), metadata=meta)
@@ -214,7 +214,7 @@ def test_npz_of_another_env_is_refused_and_allowed_when_asked(roots: tuple[Path,
 ])
 def test_minari_env_spec_of_the_same_family_loads(spec_id: str, accepted: bool,
                                                   roots: tuple[Path, Path], tmp_path: Path) -> None:
-    from difo_cli.experiment import load_task_demos
+    from difo_cli.workflows.inputs import load_task_demos
 
     ds = _small_minari(tmp_path / "d4rl", None)  # external: no difo metadata
     meta_path = ds / "data" / "metadata.json"
@@ -558,12 +558,12 @@ def test_a_file_where_the_runs_root_should_be(roots: tuple[Path, Path], tmp_path
 
 
 def test_an_internal_error_is_one_line_and_a_log(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
-    import difo_cli.experiment
+    import difo_cli.workflows.collection
 
     def broken(*args: Any, **kwargs: Any) -> None:
         raise ZeroDivisionError("division by zero in some helper")
 
-    monkeypatch.setattr(difo_cli.experiment, "collect_demos", broken)
+    monkeypatch.setattr(difo_cli.workflows.collection, "collect_demos", broken)
     monkeypatch.setenv("DIFO_LOG_DIR", str(tmp_path / "logs"))
     code, out = invoke("collect", "sine", "--datasets", str(tmp_path / "data"))
     assert code == 1, out

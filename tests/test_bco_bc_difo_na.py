@@ -10,7 +10,6 @@ from difo_cli import recipes
 from difo_cli.data import ObsSpace
 from difo_cli.envs.registry import get_task
 from difo_cli.errors import RecipeError
-from difo_cli.experiment import load_task_demos, make_trainer
 from difo_cli.methods.adversarial import AdversarialTrainer
 from difo_cli.methods.base import StateNormalizer, TransitionBatch
 from difo_cli.methods.bc import actor_parameters, bc_loss
@@ -18,6 +17,8 @@ from difo_cli.methods.bco import BCOTrainer, InverseDynamics, fit_inverse_dynami
 from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 from difo_cli.methods.difo_na import DifoNaConfig, DifoNaReward
 from difo_cli.rl.agents import SupervisedPolicyConfig, build_agent, make_vec_env
+from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.training import make_trainer
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -89,7 +89,7 @@ def test_state_only_demos_without_actions_train(datasets_root: Path, tmp_path: P
 
 def test_difo_never_sees_expert_actions(datasets_root: Path) -> None:
     from difo_cli import recipes
-    from difo_cli.experiment import load_task_demos
+    from difo_cli.workflows.inputs import load_task_demos
 
     recipe = recipes.load(SMOKE / "sine-difo.yaml")
     _, demos = load_task_demos(recipe, datasets_root)

@@ -11,7 +11,7 @@ from difo_cli.envs.experts.pointmaze import PointMazeExpert, shortest_path_succe
 from difo_cli.envs.registry import TASKS, get_task, make_env
 from difo_cli.envs.sine import MAX_STEP, SineEnv, expert_curve
 from difo_cli.errors import TaskError
-from difo_cli.experiment import train
+from difo_cli.workflows.training import train
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -19,8 +19,8 @@ import pytest
 import torch
 
 from difo_cli import recipes
-from difo_cli.experiment import train
 from difo_cli.methods.registry import METHODS
+from difo_cli.workflows.training import train
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).parent / "golden" / "fixed_seed_rows.json"

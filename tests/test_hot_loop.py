@@ -12,10 +12,11 @@ import pytest
 import torch
 
 from difo_cli import recipes
-from difo_cli.experiment import load_task_demos, make_trainer
 from difo_cli.methods.adversarial import AdversarialTrainer
 from difo_cli.rl.agents import SACConfig
 from difo_cli.rl.relabel import RelabelingReplayBuffer
+from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.training import make_trainer
 
 SMOKE = Path(__file__).resolve().parents[1] / "recipes" / "smoke"
 SYNCS = ("item", "tolist", "numpy", "cpu", "__float__", "__int__", "__bool__")

@@ -186,7 +186,7 @@ def ray_cluster(tmp_path: Path) -> Iterator[tuple[str, dict[str, str]]]:
 def test_ray_launcher_runs_seeds_as_ray_tasks(ray_cluster: tuple[str, dict[str, str]],
                                               tmp_path: Path) -> None:
     from difo_cli import recipes
-    from difo_cli.experiment import train
+    from difo_cli.workflows.training import train
 
     address, env = ray_cluster
     runs = tmp_path / "runs"
@@ -206,7 +206,7 @@ def test_ray_launcher_runs_seeds_as_ray_tasks(ray_cluster: tuple[str, dict[str, 
 
 def test_resume_without_a_resume_point_leaves_the_run_as_it_was(tmp_path: Path) -> None:
     from difo_cli import recipes
-    from difo_cli.experiment import train
+    from difo_cli.workflows.training import train
 
     run, _ = train(recipes.load(SMOKE / "sine-difo.yaml"), 0, tmp_path, ROOT / "datasets", "pytest")
     run.update_meta(status="failed")

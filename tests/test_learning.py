@@ -6,7 +6,8 @@ import numpy as np
 
 from difo_cli import recipes
 from difo_cli.envs.sine import MAX_STEP, expert_curve
-from difo_cli.experiment import load_policy, train
+from difo_cli.workflows.evaluation import load_policy
+from difo_cli.workflows.training import train
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -10,9 +10,10 @@ import torch
 from difo_cli import recipes
 from difo_cli.data import ObsPairs, ObsSpace
 from difo_cli.errors import DataError
-from difo_cli.experiment import load_task_demos, train
 from difo_cli.methods.base import FrozenReward, StateNormalizer, TransitionBatch
 from difo_cli.methods.registry import METHODS
+from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.training import train
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -16,11 +16,11 @@ import pytest
 import torch
 
 from difo_cli.envs.rollout import random_policy_pairs
-from difo_cli.experiment import load_task_demos
 from difo_cli.methods.adversarial import ExpertSampler
 from difo_cli.methods.base import FrozenReward, StateNormalizer, TransitionBatch, make_normalizer
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import load
+from difo_cli.workflows.inputs import load_task_demos
 
 ROOT = Path(__file__).resolve().parents[1]
 BOUND = 5.0

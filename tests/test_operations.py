@@ -6,8 +6,8 @@ from pathlib import Path
 import pytest
 
 from difo_cli import recipes
-from difo_cli.experiment import train
 from difo_cli.runs import RunDir
+from difo_cli.workflows.training import train
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "recipes" / "smoke"
@@ -39,7 +39,7 @@ def test_tensorboard_events_hold_the_same_metrics(sine_run: RunDir) -> None:
 def test_eval_video_decodes_with_one_frame_per_step(tmp_path: Path) -> None:
     import cv2
 
-    from difo_cli.experiment import record_run_videos
+    from difo_cli.workflows.evaluation import record_run_videos
 
     recipe = recipes.load(SMOKE / "pointmaze-difo.yaml", [
         "task=pointmaze-umaze", "demos.dataset=difo/pointmaze-umaze/expert-v0"])
@@ -61,7 +61,7 @@ def test_eval_video_decodes_with_one_frame_per_step(tmp_path: Path) -> None:
 
 def test_video_of_a_task_without_rendering_is_a_clear_error(sine_run: RunDir) -> None:
     from difo_cli.errors import RunError
-    from difo_cli.experiment import record_run_videos
+    from difo_cli.workflows.evaluation import record_run_videos
 
     with pytest.raises(RunError, match="no rgb_array rendering"):
         record_run_videos(sine_run, "last", 1, True, 0)

@@ -11,10 +11,10 @@ from difo_cli.data import ObsSpace, load_demos
 from difo_cli.diffusion.unet2d import ConditionalUNet2D, center_crop, random_crop
 from difo_cli.envs.collect import EXPERTS
 from difo_cli.envs.registry import get_task, make_env
-from difo_cli.experiment import train
 from difo_cli.methods.base import PixelNormalizer, TransitionBatch
 from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 from difo_cli.methods.registry import METHODS
+from difo_cli.workflows.training import train
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "recipes" / "smoke"

@@ -21,7 +21,7 @@ from difo_cli.envs.experts.trained import (
 )
 from difo_cli.envs.experts.walker import WALKER, make_training_env
 from difo_cli.envs.registry import get_task, make_env
-from difo_cli.experiment import task_of
+from difo_cli.workflows.inputs import task_of
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = PPOExpertTraining(total_steps=512, n_envs=2, n_steps=64, batch_size=64, n_epochs=1,

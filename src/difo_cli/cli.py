@@ -299,7 +299,7 @@ def collect(
 ) -> None:
     """Run the task's expert and save its successful episodes as a demo dataset."""
     with _user_errors():
-        from difo_cli.experiment import collect_demos
+        from difo_cli.workflows.collection import collect_demos
 
         _check_task(task)
         _check_range("--episodes", episodes, 1, what="the number of demos to keep")
@@ -345,7 +345,7 @@ def train_expert(
     """Train the task's RL expert policy, resuming from its last checkpoint; `difo collect`
     runs this itself when the policy is missing."""
     with _user_errors():
-        from difo_cli.experiment import train_task_expert
+        from difo_cli.workflows.collection import train_task_expert
 
         _check_task(task)
         _check_root("--datasets", datasets)
@@ -398,7 +398,7 @@ def train(
     """Train a recipe for one or more seeds; each seed gets its own run directory."""
     with _user_errors():
         from difo_cli import launch, recipes
-        from difo_cli.experiment import ensure_demos
+        from difo_cli.workflows.collection import ensure_demos
 
         _check_root("--runs", runs)
         _check_root("--datasets", datasets)
@@ -455,8 +455,8 @@ def _training_bar(label: str, total: int) -> Iterator[Callable[[Progress], None]
 def _check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> None:
     """What a worker process would refuse (the device, the demos and their fit with the task),
     checked here first, so that bad input fails with one line before any log or run is written."""
-    from difo_cli.experiment import load_task_demos
     from difo_cli.runs import resolve_device
+    from difo_cli.workflows.inputs import load_task_demos
 
     seen = set()
     for recipe in recipe_list:
@@ -468,8 +468,8 @@ def _check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> None:
 
 
 def _resume(run_dir: Path, datasets: Path, command: str) -> None:
-    from difo_cli.experiment import resume
     from difo_cli.runs import RunDir
+    from difo_cli.workflows.training import resume
 
     run = RunDir.open(run_dir)
     with _training_bar(f"resume seed {run.meta().get('seed')}", run.recipe().budget.total) as show:
@@ -478,7 +478,7 @@ def _resume(run_dir: Path, datasets: Path, command: str) -> None:
 
 
 def _train_in_process(recipe: Recipe, seed_list: list[int], runs: Path, datasets: Path, command: str) -> None:
-    from difo_cli.experiment import train as train_one
+    from difo_cli.workflows.training import train as train_one
 
     results = []
     for s in seed_list:
@@ -711,8 +711,8 @@ def eval_(
 ) -> None:
     """Reload runs from a checkpoint (default: last) and report return and success."""
     with _user_errors():
-        from difo_cli.experiment import evaluate_run, record_run_videos
         from difo_cli.runs import RunDir, load_tensors
+        from difo_cli.workflows.evaluation import evaluate_run, record_run_videos
 
         _check_checkpoint(checkpoint)
         _check_range("--episodes", episodes, 1, what="evaluation episodes per run")
@@ -756,9 +756,9 @@ def generate(
 ) -> None:
     """Sample next states from a DIFO run's diffusion model; save arrays and a figure."""
     with _user_errors():
-        from difo_cli.experiment import generate_from_run
         from difo_cli.plots import plot_generated
         from difo_cli.runs import RunDir
+        from difo_cli.workflows.analysis import generate_from_run
 
         _check_checkpoint(checkpoint)
         _check_range("--trajectories", trajectories, 1, what="trajectories to generate")
@@ -841,9 +841,9 @@ def plot_reward(
 ) -> None:
     """Fig. 6: expert pairs, generated pairs and each run's learned reward over (s, s')."""
     with _user_errors():
-        from difo_cli.experiment import check_reward_run, reward_landscape
         from difo_cli.plots import plot_reward as draw
         from difo_cli.runs import RunDir
+        from difo_cli.workflows.analysis import check_reward_run, reward_landscape
 
         _check_checkpoint(checkpoint)
         _check_range("--grid", grid, 2, what="grid points per axis")
@@ -875,8 +875,8 @@ def reward_stability(
 ) -> None:
     """Appendix table: std/mean of the reward over repeated computations, for n = 1, 2, 5, 10."""
     with _user_errors():
-        from difo_cli.experiment import reward_stability as measure
         from difo_cli.runs import RunDir
+        from difo_cli.workflows.analysis import reward_stability as measure
 
         _check_checkpoint(checkpoint, at_fractions=True)
         for n in samples or []:

@@ -81,8 +81,8 @@ def run_seed(index: int, job: SeedJob, log_path: Path, reports: Any) -> SeedOutc
 def _train_logged(index: int, job: SeedJob, log_path: Path, reports: Any, log: IO[str]) -> SeedOutcome:
     import torch
 
-    from difo_cli.experiment import resume, train
     from difo_cli.runs import RunDir
+    from difo_cli.workflows.training import resume, train
 
     torch.set_num_threads(job.recipe.torch_threads or job.torch_threads)
     last_put: list[Any] = [0.0, None]  # when, and with which evaluation

@@ -1,0 +1,71 @@
+"""Rebuild a run's policy from a checkpoint: evaluate it, or film it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from stable_baselines3.common.base_class import BaseAlgorithm
+
+from difo_cli.errors import RunError, clip
+from difo_cli.rl.agents import SACConfig, build_agent, make_vec_env
+from difo_cli.rl.evaluation import EvalResult, evaluate
+from difo_cli.runs import RunDir, load_tensors, resolve_device
+from difo_cli.workflows.inputs import task_of
+
+
+def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) -> BaseAlgorithm:
+    """The run's agent with ``checkpoints/<checkpoint>/policy.pt``, on fresh seeded envs
+    (``agent.get_env()``; close it when done)."""
+    recipe = run.recipe()
+    weights = run.checkpoint_file(checkpoint, "policy.pt")
+    device = resolve_device(recipe.device)
+    venv = make_vec_env(task_of(recipe), n_envs, seed)
+    rl = recipe.rl  # evaluation never fills SAC's replay buffer: do not allocate it
+    rl = rl.model_copy(update={"buffer_size": 1}) if isinstance(rl, SACConfig) else rl
+    state = load_tensors(weights, device)
+    if not isinstance(state, dict):
+        raise RunError(f"{weights}: not a policy state dict; restore it or train the run again")
+    if rl.normalize_obs and not any(k.endswith("running_mean") for k in state):
+        rl = rl.model_copy(update={"normalize_obs": False})  # a run from before policies normalised
+    agent = build_agent(rl, venv, seed, device)
+    try:
+        agent.policy.load_state_dict(state)
+    except (RuntimeError, KeyError, TypeError) as err:
+        venv.close()
+        raise RunError(f"{weights}: does not fit the policy that {run.path / 'recipe.yaml'} builds "
+                       f"({clip(str(err).splitlines()[0], 160)}); was the recipe edited?") from None
+    return agent
+
+
+def record_run_videos(run: RunDir, checkpoint: str, n_episodes: int, deterministic: bool,
+                      seed: int) -> list[Path]:
+    """mp4s of the checkpoint's policy in ``<run>/videos/<checkpoint>-ep<i>.mp4``."""
+    from difo_cli.rl.video import record_videos
+
+    agent = load_policy(run, checkpoint, 1, seed)
+    venv = agent.get_env()
+    try:
+        return record_videos(agent, task_of(run.recipe()), run.path / "videos", checkpoint, n_episodes,
+                             deterministic, seed)
+    finally:
+        if venv is not None:
+            venv.close()
+
+
+def evaluate_run(
+    run: RunDir, episodes: int, checkpoint: str, deterministic: bool, seed: int
+) -> EvalResult:
+    """Rebuild the run's policy from a checkpoint and evaluate it on ``episodes`` episodes.
+
+    ``checkpoint`` ``last`` is the end of training; ``best`` was chosen during training by the
+    ground-truth evaluation metric (an oracle's choice). ``deterministic=False`` samples actions
+    from the policy as training episodes do (the paper's curves); the agent is built with
+    ``seed``, so stochastic evaluations repeat too."""
+    agent = load_policy(run, checkpoint, min(episodes, 10), seed)
+    venv = agent.get_env()
+    if venv is None:
+        raise RuntimeError("load_policy returned an agent without envs")
+    try:
+        return evaluate(agent, venv, episodes, deterministic)
+    finally:
+        venv.close()

@@ -1,0 +1,63 @@
+"""Which task and demos a recipe trains on, checked against each other."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import replace
+from pathlib import Path
+
+from difo_cli import data
+from difo_cli.data import DemoSet
+from difo_cli.envs.registry import TaskSpec, get_task
+from difo_cli.errors import DataError, clip
+from difo_cli.methods.registry import METHODS
+from difo_cli.recipes import Recipe
+
+
+def task_of(recipe: Recipe) -> TaskSpec:
+    """The recipe's task, with its ``action_noise`` when the recipe sets one."""
+    task = get_task(recipe.task)
+    return task if recipe.action_noise is None else replace(task, action_noise=recipe.action_noise)
+
+
+def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, DemoSet]:
+    """The recipe's task and demos, checked against each other; state-only unless the
+    method is one that may read expert actions."""
+    task = task_of(recipe)
+    demos = data.load_demos(recipe.demos.dataset, datasets_root, task.flatten,
+                            hint=task.collect_command)
+    if not recipe.demos.allow_other_task:
+        check_demos_task(demos, recipe.demos.dataset, task)
+    demos = demos.take(recipe.demos.n_trajectories)
+    if not METHODS[recipe.method.name].uses_expert_actions:
+        demos = demos.without_actions()
+    elif not demos.has_actions:
+        raise DataError(f"{recipe.demos.dataset}: {recipe.method.name} reads the expert's actions and "
+                        "these demos have none; give it demos with actions (difo collect records them)")
+    return task, demos
+
+
+def env_family(env_id: str) -> str:
+    """``PointMaze_MediumDense-v3`` → ``PointMaze_Medium``: the env without its version and its
+    dense/sparse reward variant, so that D4RL's sparse datasets of the same maze match."""
+    return re.sub(r"(Dense|Sparse)?(-v\d+)?$", "", env_id)
+
+
+def check_demos_task(demos: DemoSet, ref: str, task: TaskSpec) -> None:
+    """Refuse demos whose metadata says they were recorded for another task: difo's own
+    ``task``/``env_id``, or a Minari dataset's env spec (any version or reward variant of the
+    task's env is the same family and loads)."""
+    own = {task.name, task.demos_task}
+    env_id = get_task(task.demos_task).env_id
+    recorded_task, recorded_env = demos.metadata.get("task"), demos.metadata.get("env_id")
+    found = None
+    if isinstance(recorded_task, str) and recorded_task not in own:
+        found = f"its metadata names task '{clip(recorded_task, 60)}'"
+    elif isinstance(recorded_env, str) and env_family(recorded_env) != env_family(env_id):
+        found = f"its metadata names env '{clip(recorded_env, 60)}'"
+    elif demos.env_spec_id is not None and env_family(demos.env_spec_id) != env_family(env_id):
+        found = f"its Minari env spec is '{clip(demos.env_spec_id, 60)}'"
+    if found:
+        raise DataError(f"demos '{ref}': {found}, but task '{task.name}' runs {env_id}; point "
+                        f"demos.dataset at {task.name} demos (`{task.collect_command}`), or set "
+                        "demos.allow_other_task: true to train on them anyway")
