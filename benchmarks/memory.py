@@ -14,11 +14,9 @@ import resource
 from pathlib import Path
 
 from difo_cli import recipes
-from difo_cli.methods.adversarial import AdversarialTrainer
-from difo_cli.methods.base import make_normalizer
-from difo_cli.methods.registry import METHODS
 from difo_cli.runs import resolve_device, seed_everything
 from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.training import make_trainer
 
 
 def main() -> None:
@@ -30,9 +28,7 @@ def main() -> None:
                                         f"eval.every={10 * args.steps}"])
     task, demos = load_task_demos(recipe, Path("datasets"))
     seed_everything(0)
-    disc = METHODS[recipe.method.name].build(recipe.method, task.obs_space,
-                                             make_normalizer(task.obs_space, demos.obs_pairs()))
-    trainer = AdversarialTrainer(recipe, task, demos, disc, 0, resolve_device(recipe.device))
+    trainer = make_trainer(recipe, task, demos, 0, resolve_device(recipe.device))
     buf = trainer.agent.replay_buffer  # type: ignore[union-attr]
     arrays = [buf.observations, buf.next_observations, buf.actions, buf.rewards, buf.dones,
               buf.timeouts]

@@ -27,12 +27,10 @@ from pathlib import Path
 import torch
 
 from difo_cli import recipes
-from difo_cli.methods.adversarial import AdversarialTrainer
-from difo_cli.methods.base import make_normalizer
-from difo_cli.methods.registry import METHODS
 from difo_cli.rl.agents import build_agent, make_vec_env
 from difo_cli.runs import resolve_device, seed_everything
 from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.training import make_trainer
 
 WHERE = {  # backend: {label: (file suffix, function)}
     "sac": {
@@ -65,9 +63,7 @@ def plain_rl(recipe: recipes.Recipe, steps: int, device: str) -> float:
 def difo(recipe: recipes.Recipe, steps: int, device: str, profile: bool) -> tuple[float, pstats.Stats | None]:
     task, demos = load_task_demos(recipe, Path("datasets"))
     seed_everything(0)
-    disc = METHODS[recipe.method.name].build(recipe.method, task.obs_space,
-                                             make_normalizer(task.obs_space, demos.obs_pairs()))
-    trainer = AdversarialTrainer(recipe, task, demos, disc, 0, device)
+    trainer = make_trainer(recipe, task, demos, 0, device)
     prof = cProfile.Profile() if profile else None
     start = time.perf_counter()
     if prof:

@@ -1,9 +1,16 @@
-"""Shared fixtures: small real demo sets, collected once per test session."""
+"""Shared test helpers and fixtures: the repository's paths, one episode of an env, and small
+real demo sets collected once per test session.
+
+Test modules import the helpers with ``from conftest import ROOT, run_episode``: pytest's
+default import mode puts this folder on ``sys.path``."""
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -11,6 +18,30 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "recipes" / "smoke"
+
+
+@dataclass(frozen=True)
+class Episode:
+    """How one episode ended: its length, the last step's flags, info and observation, and
+    the summed reward."""
+
+    length: int
+    terminated: bool
+    truncated: bool
+    info: dict[str, Any]
+    obs: Any
+    total_reward: float
+
+
+def run_episode(env: Any, obs: Any, act: Callable[[Any], Any]) -> Episode:
+    """Step ``env`` from ``obs`` (its reset observation) with ``act(obs)`` until it terminates
+    or truncates."""
+    length, total, done = 0, 0.0, False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(act(obs))
+        length, total = length + 1, total + float(reward)
+        done = terminated or truncated
+    return Episode(length, bool(terminated), bool(truncated), info, obs, total)
 
 
 @pytest.fixture(scope="session")

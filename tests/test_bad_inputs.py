@@ -19,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+from conftest import ROOT, SMOKE
 from typer.testing import CliRunner
 
 from difo_cli import data, recipes
@@ -26,8 +27,6 @@ from difo_cli.cli import app
 from difo_cli.data import DemoSet, Trajectory
 from difo_cli.errors import DataError, RecipeError
 
-ROOT = Path(__file__).resolve().parents[1]
-SMOKE = ROOT / "recipes" / "smoke"
 SINE = SMOKE / "sine-difo.yaml"
 POINTMAZE = SMOKE / "pointmaze-difo.yaml"
 runner = CliRunner()
@@ -316,9 +315,9 @@ def test_exits_pass_through_the_error_boundary() -> None:
     """A command's own exit code (1: some seeds failed) is not taken for an internal error."""
     import typer
 
-    from difo_cli.cli import _user_errors
+    from difo_cli.cli.boundary import user_errors
 
-    with pytest.raises(typer.Exit) as raised, _user_errors():
+    with pytest.raises(typer.Exit) as raised, user_errors():
         raise typer.Exit(1)
     assert raised.value.exit_code == 1
 
@@ -601,13 +600,13 @@ def test_json_listing() -> None:
 
 
 def test_results_table_prints_the_whole_run_path(capsys: pytest.CaptureFixture[str]) -> None:
-    from difo_cli.cli import _print_results
+    from difo_cli.cli.render import print_results
     from difo_cli.rl.evaluation import EvalResult
     from difo_cli.runs import RunDir
 
     path = Path("runs/pointmaze-umaze-difo/pointmaze-umaze__difo__s0__20260101-000000")
     results = [(s, RunDir(path), EvalResult(-1.0, 0.1, 0.5, 300.0, 50)) for s in (0, 1)]
-    _print_results(results, "final evaluation")
+    print_results(results, "final evaluation")
     out = capsys.readouterr().out
     assert str(path) in out and "…" not in out, out
 

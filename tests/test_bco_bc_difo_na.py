@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from conftest import ROOT, SMOKE
 
 from difo_cli import recipes
 from difo_cli.data import ObsSpace
@@ -20,9 +21,8 @@ from difo_cli.rl.agents import SupervisedPolicyConfig, build_agent, make_vec_env
 from difo_cli.workflows.inputs import load_task_demos
 from difo_cli.workflows.training import make_trainer
 
-ROOT = Path(__file__).resolve().parents[1]
 
-
+@pytest.mark.slow
 def test_bco_inverse_model_recovers_pointmaze_actions(datasets_root: Path) -> None:
     """Trained on the initial policy's own PointMaze transitions, the inverse model predicts
     the actions of later, held-out transitions with R² > 0.9."""
@@ -100,10 +100,10 @@ def test_difo_na_reward_is_negated_expert_loss_and_prefers_expert_pairs() -> Non
 
 
 def test_difo_na_pretrains_then_freezes(datasets_root: Path) -> None:
-    recipe = recipes.load(ROOT / "recipes/smoke/sine-difo-na.yaml", ["method.pretrain_steps=30"])
+    recipe = recipes.load(SMOKE / "sine-difo-na.yaml", ["method.pretrain_steps=30"])
     task, demos = load_task_demos(recipe, datasets_root)
     trainer = make_trainer(recipe, task, demos, 0, "cpu", None, None)
-    assert isinstance(trainer, AdversarialTrainer) and trainer.agent_transitions is None
+    assert isinstance(trainer, AdversarialTrainer) and trainer.source.agent_transitions is None
     try:
         initial = [p.clone() for p in trainer.discriminator.parameters()]
         trainer.learn()
@@ -144,7 +144,7 @@ def test_mse_on_agent_adds_the_agent_label_loss_on_agent_rows() -> None:
 )
 def test_recipe_must_fit_its_method(recipe: str, overrides: list[str], message: str) -> None:
     with pytest.raises(RecipeError, match=message.replace("(", r"\(")):
-        recipes.load(ROOT / "recipes/smoke" / recipe, overrides)
+        recipes.load(SMOKE / recipe, overrides)
 
 
 def test_every_method_has_recipes_for_sine_and_pointmaze() -> None:
@@ -157,5 +157,5 @@ def test_every_method_has_recipes_for_sine_and_pointmaze() -> None:
 
 
 def test_sine_bc_demos_keep_actions(datasets_root: Path) -> None:
-    _, demos = load_task_demos(recipes.load(ROOT / "recipes/smoke/sine-bc.yaml"), datasets_root)
+    _, demos = load_task_demos(recipes.load(SMOKE / "sine-bc.yaml"), datasets_root)
     assert demos.has_actions and np.all(np.abs(demos.trajectories[0].acts) <= 0.45 + 1e-6)

@@ -5,13 +5,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SMOKE
 from typer.testing import CliRunner
 
 from difo_cli.cli import app
+from difo_cli.methods.registry import METHODS
 from difo_cli.runs import RunDir
 
-ROOT = Path(__file__).resolve().parents[1]
-SMOKE = ROOT / "recipes" / "smoke"
 runner = CliRunner()
 
 
@@ -134,8 +134,7 @@ def test_tasks_and_methods_list() -> None:
     code, out = invoke("methods")
     assert code == 0
     names = [line.split("│")[1].strip() for line in out.splitlines() if line.count("│") == 4]
-    assert [n for n in names if n] == ["difo", "difo-na", "difo-uncond", "gaifo", "waifo", "airlfo",
-                                       "bco", "bc"]
+    assert [n for n in names if n] == list(METHODS)  # every registered method, in the registry's order
     assert "yes (privileged)" in out and out.count("yes (privileged)") == 1
 
 

@@ -3,17 +3,15 @@ the paper's 0.5 rad threshold (not the env's 1.35) at every step, not sticky; th
 expert unlatches and opens the door, DIFO trains on it, and the shipped demos are what
 `difo collect door` makes."""
 
-from pathlib import Path
-
 import mujoco
 import numpy as np
 import pytest
+from conftest import ROOT, run_episode
 
 from difo_cli import data
 from difo_cli.envs.experts.door import HINGE_OBS, HINGE_QPOS, LATCH_OBS, LATCH_QPOS, UNLATCHED, DoorExpert
 from difo_cli.envs.registry import get_task, make_env
 
-ROOT = Path(__file__).resolve().parents[1]
 SPEC = get_task("door")
 PAPER_THRESHOLD, STOCK_THRESHOLD = 0.5, 1.35
 
@@ -35,12 +33,8 @@ def test_layout_and_fixed_horizon() -> None:
     np.testing.assert_allclose(obs[32:35], handle, atol=1e-6)
     np.testing.assert_allclose(obs[35:38], palm - handle, atol=1e-6)
     assert obs[38] == -1.0  # door-open flag (hinge > 1 rad)
-    steps, done = 0, False
-    while not done:
-        _, _, term, trunc, info = env.step(np.zeros(28, np.float32))
-        steps += 1
-        done = term or trunc
-    assert steps == 200 and trunc and not term and info["is_success"] is False
+    ep = run_episode(env, obs, lambda _: np.zeros(28, np.float32))
+    assert ep.length == 200 and ep.truncated and not ep.terminated and ep.info["is_success"] is False
     env.close()
 
 

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT, SMOKE, run_episode
 
 from difo_cli import data, recipes
 from difo_cli.envs.collect import collect
@@ -12,8 +13,6 @@ from difo_cli.envs.registry import TASKS, get_task, make_env
 from difo_cli.envs.sine import MAX_STEP, SineEnv, expert_curve
 from difo_cli.errors import TaskError
 from difo_cli.workflows.training import train
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.parametrize("name", list(TASKS))
@@ -54,12 +53,8 @@ def test_pointmaze_layout_and_fixed_horizon() -> None:
     np.testing.assert_allclose(obs[0:2], inner.point_env.data.qpos[:2], atol=1e-6)  # observation
     np.testing.assert_allclose(obs[4:6], inner.goal, atol=1e-6)  # desired_goal
     np.testing.assert_allclose(obs[6:8], obs[0:2])  # achieved_goal
-    steps, done = 0, False
-    while not done:
-        _, _, term, trunc, info = env.step(np.zeros(2, np.float32))
-        steps += 1
-        done = term or trunc
-    assert steps == 600 and trunc and not term and "is_success" in info
+    ep = run_episode(env, obs, lambda _: np.zeros(2, np.float32))
+    assert ep.length == 600 and ep.truncated and not ep.terminated and "is_success" in ep.info
 
 
 def test_pointmaze_expert_succeeds_at_the_final_step() -> None:
@@ -67,13 +62,9 @@ def test_pointmaze_expert_succeeds_at_the_final_step() -> None:
     env = make_env(spec)
     expert = PointMazeExpert(env, np.random.default_rng(0))
     obs, _ = env.reset(seed=5)
-    dists = []
-    done = False
-    while not done:
-        obs, _, term, trunc, info = env.step(expert.act(obs))
-        dists.append(np.linalg.norm(obs[0:2] - obs[4:6]))
-        done = term or trunc
-    assert info["is_success"] == (dists[-1] <= 0.45) and info["is_success"]
+    ep = run_episode(env, obs, expert.act)
+    final_distance = np.linalg.norm(ep.obs[0:2] - ep.obs[4:6])
+    assert ep.info["is_success"] == (final_distance <= 0.45) and ep.info["is_success"]
 
 
 def test_bfs_successors_follow_shortest_paths() -> None:
@@ -94,7 +85,7 @@ def test_collect_measures_success_over_at_least_50_episodes() -> None:
 @pytest.mark.parametrize("task", ["fetchpush", "microwave", "door", "walker", "antmaze"])
 def test_one_difo_round_per_task(task: str, tmp_path: Path) -> None:
     """DIFO trains on each task from the shipped demos (PPO on Door and Kitchen, SAC elsewhere)."""
-    recipe = recipes.load(ROOT / "recipes" / "smoke" / f"{task}-difo.yaml")
+    recipe = recipes.load(SMOKE / f"{task}-difo.yaml")
     run, result = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
     assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
     rows = run.metrics()
@@ -110,7 +101,10 @@ SHIPPED = [("fetchpush", None, 0.9), ("microwave", None, 0.9), ("door", None, 0.
            ("walker", None, None), ("antmaze", 3, 0.6)]
 
 
-@pytest.mark.parametrize(("task", "recollect", "bar"), SHIPPED, ids=[t for t, *_ in SHIPPED])
+# FetchPush's re-collection takes 3 s, the others' 8–25 s each
+@pytest.mark.parametrize(("task", "recollect", "bar"), [
+    pytest.param(*case, id=case[0], marks=[] if case[0] == "fetchpush" else [pytest.mark.slow])
+    for case in SHIPPED])
 def test_shipped_demos_match_their_metadata_and_recollect(
     task: str, recollect: int | None, bar: float | None
 ) -> None:

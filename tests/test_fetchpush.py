@@ -1,16 +1,14 @@
 """FetchPush: the paper's 31-d layout and 50-step horizon, success read at the last step, the
 scripted pusher succeeds, DIFO trains on it, and the shipped demos are what `difo collect` makes."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from conftest import ROOT, run_episode
 
 from difo_cli import data
 from difo_cli.envs.experts.fetchpush import BLOCK, GOAL, GRIP, FetchPushExpert
 from difo_cli.envs.registry import get_task, make_env
 
-ROOT = Path(__file__).resolve().parents[1]
 SPEC = get_task("fetchpush")
 THRESHOLD = 0.05  # the env's distance_threshold: block within 5 cm of the goal
 
@@ -30,12 +28,8 @@ def test_layout_and_fixed_horizon() -> None:
     np.testing.assert_allclose(obs[6:9], obs[BLOCK] - obs[GRIP], atol=1e-6)  # object_rel_pos
     np.testing.assert_allclose(obs[GOAL], inner.goal, atol=1e-6)  # desired_goal
     np.testing.assert_allclose(obs[28:31], obs[BLOCK])  # achieved_goal is the block
-    steps, done = 0, False
-    while not done:
-        _, _, term, trunc, info = env.step(np.zeros(4, np.float32))
-        steps += 1
-        done = term or trunc
-    assert steps == 50 and trunc and not term and info["is_success"] is False
+    ep = run_episode(env, obs, lambda _: np.zeros(4, np.float32))
+    assert ep.length == 50 and ep.truncated and not ep.terminated and ep.info["is_success"] is False
     env.close()
 
 

@@ -4,17 +4,17 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from conftest import SMOKE
 from typer.testing import CliRunner
 
 from difo_cli.cli import app
 from difo_cli.plots import plot_generated
 
-ROOT = Path(__file__).resolve().parents[1]
 runner = CliRunner()
 
 
 def train_smoke(name: str, datasets: Path, runs: Path, *extra: str) -> Path:
-    result = runner.invoke(app, ["train", str(ROOT / "recipes" / "smoke" / f"{name}.yaml"),
+    result = runner.invoke(app, ["train", str(SMOKE / f"{name}.yaml"),
                                  "--datasets", str(datasets), "--runs", str(runs), *extra])
     assert result.exit_code == 0, result.output
     (run,) = (runs / f"smoke-{name}").iterdir()

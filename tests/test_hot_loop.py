@@ -49,7 +49,7 @@ def test_one_reward_pass_per_round_and_no_syncs(method: str, datasets_root: Path
     task, demos = load_task_demos(recipe, datasets_root)
     trainer = make_trainer(recipe, task, demos, 0, "cpu", None, None)
     assert isinstance(trainer, AdversarialTrainer)
-    buffer = trainer.agent_transitions
+    buffer = trainer.source.agent_transitions
     assert isinstance(buffer, RelabelingReplayBuffer) and buffer.reward_fn is not None
     calls: list[int] = []
     reward_fn = buffer.reward_fn
@@ -94,5 +94,69 @@ def test_bf16_precision_runs_the_discriminator_under_autocast(datasets_root: Pat
     trainers["bf16"].learn()
     stats = trainers["bf16"].train_discriminator()
     assert all(v.dtype == torch.float32 for v in stats.values())
+    for trainer in trainers.values():
+        trainer.close()
+
+
+@pytest.mark.parametrize(("fast", "task", "want"), [(True, "sine", "bf16"), (False, "sine", "fp32"),
+                                                    (True, "drawer", "fp32")])
+def test_auto_precision_is_bf16_only_for_vector_tasks_where_bf16_is_fast(
+    fast: bool, task: str, want: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from difo_cli.envs.registry import get_task
+    from difo_cli.workflows import training
+
+    monkeypatch.setattr(training, "fast_bf16", lambda device: fast)
+    assert training.resolve_precision("auto", "cpu", get_task(task)) == want
+    for explicit in ("fp32", "bf16"):
+        assert training.resolve_precision(explicit, "cpu", get_task(task)) == explicit
+
+
+def test_a_run_records_its_precision_and_resumes_with_it(datasets_root: Path, tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    from difo_cli.workflows import training
+
+    monkeypatch.setattr(training, "fast_bf16", lambda device: True)
+    recipe = recipes.load(SMOKE / "sine-difo.yaml", ["budget.env_steps=128", "eval.every=128",
+                                                     "checkpoint.every=64"])
+    run, _ = training.train(recipe, 0, tmp_path, datasets_root, "pytest")
+    assert recipe.precision == "auto" and run.meta()["precision"] == "bf16"
+    seen: list[str] = []
+    monkeypatch.setattr(training, "fast_bf16", lambda device: False)  # another machine
+    real = training.make_trainer
+
+    def spy(*args: Any, **kwargs: Any) -> Any:
+        trainer = real(*args, **kwargs)
+        seen.append(trainer.ctx.precision)
+        raise RuntimeError("stop after building")
+
+    monkeypatch.setattr(training, "make_trainer", spy)
+    run.update_meta(status="failed")
+    with pytest.raises(RuntimeError, match="stop after building"):
+        training.resume(run, datasets_root, "pytest")
+    assert seen == ["bf16"]
+
+
+@pytest.mark.slow
+def test_a_compiled_discriminator_gives_the_eager_rewards_and_trains(datasets_root: Path) -> None:
+    trainers = {}
+    for compiled in (False, True):
+        recipe = recipes.load(SMOKE / "sine-difo.yaml", [f"compile={str(compiled).lower()}",
+                                                         "precision=fp32", "budget.env_steps=64"])
+        task, demos = load_task_demos(recipe, datasets_root)
+        torch.manual_seed(0)
+        trainers[compiled] = make_trainer(recipe, task, demos, 0, "cpu")
+    obs = torch.rand(256, 1)
+    next_obs = (obs + 0.1 * torch.randn(256, 1)).clamp(0, 1)
+    rewards = {}
+    for compiled, trainer in trainers.items():
+        assert isinstance(trainer, AdversarialTrainer)
+        torch.manual_seed(1)
+        rewards[compiled] = trainer.reward(obs, next_obs, torch.zeros(256))
+    torch.testing.assert_close(rewards[True], rewards[False], rtol=1e-4, atol=1e-5)
+    compiled_nets = [getattr(net, "_compiled_call_impl", None) is not None
+                     for trainer in trainers.values() for net in trainer.discriminator.children()]
+    assert not any(compiled_nets[: len(compiled_nets) // 2]) and all(compiled_nets[len(compiled_nets) // 2:])
+    assert trainers[True].learn().n_episodes > 0
     for trainer in trainers.values():
         trainer.close()

@@ -13,11 +13,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from conftest import ROOT, SMOKE
 
 from difo_cli.runs import RunDir
-
-ROOT = Path(__file__).resolve().parents[1]
-SMOKE = ROOT / "recipes" / "smoke"
 
 
 def difo(*args: str) -> list[str]:
@@ -36,6 +34,7 @@ def workers_of(pid: int) -> dict[int, int]:
     return found
 
 
+@pytest.mark.slow
 def test_parallel_seeds_survive_a_killed_worker(tmp_path: Path) -> None:
     runs = tmp_path / "runs"
     cmd = difo("train", str(SMOKE / "sine-difo.yaml"), "--seeds", "2", "--start-seed", "5",
@@ -76,6 +75,7 @@ RESUMABLE = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(RESUMABLE))
 def test_killed_run_resumes_to_its_budget_without_duplicate_rows(case: str, tmp_path: Path) -> None:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
@@ -116,6 +116,7 @@ def test_killed_run_resumes_to_its_budget_without_duplicate_rows(case: str, tmp_
     assert again.returncode == 2 and "has finished" in again.stderr
 
 
+@pytest.mark.slow
 def test_sweep_killed_midway_finishes_when_run_again(tmp_path: Path) -> None:
     """A 2 × 2 sweep (grid value × seeds) on two workers; the whole process group is killed
     once resume points exist; running the sweep again resumes or skips every point."""
@@ -183,6 +184,7 @@ def ray_cluster(tmp_path: Path) -> Iterator[tuple[str, dict[str, str]]]:
         subprocess.run([ray_bin, "stop", "--force"], env=env, capture_output=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_ray_launcher_runs_seeds_as_ray_tasks(ray_cluster: tuple[str, dict[str, str]],
                                               tmp_path: Path) -> None:
     from difo_cli import recipes

@@ -3,13 +3,15 @@
 from pathlib import Path
 
 import numpy as np
+import pytest
+from conftest import ROOT
 
 from difo_cli import recipes
 from difo_cli.envs.sine import MAX_STEP, expert_curve
 from difo_cli.workflows.evaluation import load_policy
 from difo_cli.workflows.training import train
 
-ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.slow  # full training runs until the policy has learned: minutes
 
 
 def curve_error(actions: np.ndarray, s: np.ndarray) -> float:
@@ -35,3 +37,15 @@ def test_bc_solves_pointmaze_umaze_from_the_shipped_demos(tmp_path: Path) -> Non
                           ["budget.batches=1500", "eval.every=100000", "eval.episodes=10", "device=cpu"])
     _, result = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
     assert result.n_episodes == 10 and result.success_rate >= 0.8, result
+
+
+def test_sac_on_the_true_reward_lands_on_the_sine_curve(tmp_path: Path) -> None:
+    """The true-reward reference learns what its reward asks: SAC on Sine's own reward."""
+    recipe = recipes.load(ROOT / "recipes" / "sine" / "true-reward.yaml",
+                          ["budget.env_steps=16000", "eval.every=100000", "eval.episodes=50"])
+    run, _ = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    agent = load_policy(run, "last")
+    s = np.linspace(0, 1, 2001, dtype=np.float32)[:, None]
+    learned = curve_error(agent.predict(s, deterministic=True)[0], s)
+    standing_still = curve_error(np.zeros_like(s), s)
+    assert learned < 0.5 * standing_still, (learned, standing_still)

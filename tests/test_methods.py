@@ -6,6 +6,7 @@ from typing import Any
 import numpy as np
 import pytest
 import torch
+from conftest import ROOT, SMOKE
 
 from difo_cli import recipes
 from difo_cli.data import ObsPairs, ObsSpace
@@ -15,15 +16,12 @@ from difo_cli.methods.registry import METHODS
 from difo_cli.workflows.inputs import load_task_demos
 from difo_cli.workflows.training import train
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
 PPO_SMOKE = ("rl={algo: ppo, n_envs: 4, n_steps: 16, batch_size: 32, n_epochs: 2, "
              "net_arch: [32, 32], disc_buffer_size: 1000}")
 
 
 def smoke_recipe(name: str, overrides: list[str] | None = None) -> recipes.Recipe:
-    path = ROOT / "recipes" / "smoke" / f"sine-{name}.yaml"
+    path = SMOKE / f"sine-{name}.yaml"
     assert path.is_file(), f"every method needs a smoke recipe: add {path.relative_to(ROOT)}"
     return recipes.load(path, overrides)
 
@@ -48,16 +46,19 @@ def test_one_short_training_run_on_sine(
     assert {"policy.pt", "discriminator.pt"} <= {p.name for p in (run.path / "checkpoints/best").iterdir()}
 
 
+OWN_LOOP_KEY = {"bc": "bc/neglogp", "bco": "bc/neglogp", "true-reward": "sac/actor_loss"}
+
+
 @pytest.mark.parametrize("name", OWN_LOOP_METHODS)
 def test_own_loop_methods_train_on_sine(name: str, datasets_root: Path, tmp_path: Path) -> None:
     recipe = smoke_recipe(name)
     run, result = train(recipe, 0, tmp_path, datasets_root, "pytest")
     assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
     rows = run.metrics()
-    assert any("bc/neglogp" in row for row in rows)
-    unit = "batches" if name == "bc" else "env_steps"
-    assert rows[-1][unit] >= recipe.budget.total
-    assert (run.path / "checkpoints/best/policy.pt").is_file()
+    assert any(OWN_LOOP_KEY[name] in row for row in rows)
+    assert rows[-1][recipe.budget.unit] >= recipe.budget.total
+    saved = {p.name for p in (run.path / "checkpoints/best").iterdir()}
+    assert "policy.pt" in saved and "discriminator.pt" not in saved
 
 
 @pytest.mark.parametrize("name", sorted(n for n, m in METHODS.items() if not m.uses_expert_actions))
@@ -71,7 +72,7 @@ def test_state_only_methods_never_get_expert_actions(name: str, datasets_root: P
 
 def test_bc_is_the_privileged_exception(datasets_root: Path, tmp_path: Path) -> None:
     assert [n for n, m in METHODS.items() if m.uses_expert_actions] == ["bc"]
-    assert "PRIVILEGED" in METHODS["bc"].description
+    assert "PRIVILEGED" in METHODS["bc"].description and "PRIVILEGED" in METHODS["true-reward"].description
     _, demos = load_task_demos(smoke_recipe("bc"), datasets_root)
     assert demos.has_actions
     rng = np.random.default_rng(0)

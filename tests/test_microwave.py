@@ -2,17 +2,15 @@
 kitchen's task completions, the scripted expert opens the door, DIFO trains on it, and the
 shipped demos are what `difo collect microwave` makes."""
 
-from pathlib import Path
-
 import mujoco
 import numpy as np
 import pytest
+from conftest import ROOT, run_episode
 
 from difo_cli import data
 from difo_cli.envs.experts.microwave import MICROWAVE_OBS, OPEN_ANGLE, MicrowaveExpert
 from difo_cli.envs.registry import get_task, make_env
 
-ROOT = Path(__file__).resolve().parents[1]
 SPEC = get_task("microwave")
 
 
@@ -32,12 +30,8 @@ def test_layout_and_fixed_horizon() -> None:
     np.testing.assert_allclose(obs[18:39], inner.data.qpos[9:], atol=1e-6)  # objects: no noise
     np.testing.assert_allclose(obs[39:59], inner.data.qvel[9:], atol=1e-6)
     assert inner.model.jnt_qposadr[inner.model.joint("microwave").id] == MICROWAVE_OBS - 9
-    steps, done = 0, False
-    while not done:
-        _, _, term, trunc, info = env.step(np.zeros(9))
-        steps += 1
-        done = term or trunc
-    assert steps == 60 and trunc and not term and info["is_success"] is False
+    ep = run_episode(env, obs, lambda _: np.zeros(9))
+    assert ep.length == 60 and ep.truncated and not ep.terminated and ep.info["is_success"] is False
     env.close()
 
 
@@ -72,11 +66,8 @@ def test_expert_opens_the_microwave(seed: int) -> None:
     expert = MicrowaveExpert(env, np.random.default_rng(seed))  # with its default action noise
     obs, _ = env.reset(seed=seed)
     expert.reset()
-    done = False
-    while not done:
-        obs, _, term, trunc, info = env.step(expert.act(obs))
-        done = term or trunc
-    assert info["is_success"] is True and completed(float(obs[MICROWAVE_OBS]))
+    ep = run_episode(env, obs, expert.act)
+    assert ep.info["is_success"] is True and completed(float(ep.obs[MICROWAVE_OBS]))
     env.close()
 
 

@@ -9,11 +9,11 @@ and after a few updates.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+from conftest import ROOT
 
 from difo_cli.envs.rollout import random_policy_pairs
 from difo_cli.methods.adversarial import ExpertSampler
@@ -22,12 +22,12 @@ from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import load
 from difo_cli.workflows.inputs import load_task_demos
 
-ROOT = Path(__file__).resolve().parents[1]
 BOUND = 5.0
 DISCRIMINATORS = [name for name, info in METHODS.items() if info.discriminator_cls is not None]
 
 
-@pytest.fixture(scope="module", params=["microwave", "walker"])
+# microwave's 8 × 450 random steps take ~12 s to collect
+@pytest.fixture(scope="module", params=[pytest.param("microwave", marks=pytest.mark.slow), "walker"])
 def task_data(request: pytest.FixtureRequest) -> Iterator[tuple[str, object, object, object]]:
     name = request.param
     task, demos = load_task_demos(load(ROOT / "recipes" / name / "difo.yaml"), ROOT / "datasets")

@@ -4,13 +4,11 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import ROOT, SMOKE
 
 from difo_cli import recipes
 from difo_cli.runs import RunDir
 from difo_cli.workflows.training import train
-
-ROOT = Path(__file__).resolve().parents[1]
-SMOKE = ROOT / "recipes" / "smoke"
 
 
 @pytest.fixture(scope="module")
@@ -36,6 +34,7 @@ def test_tensorboard_events_hold_the_same_metrics(sine_run: RunDir) -> None:
     assert [e.value for e in returns] == pytest.approx([r["return_mean"] for r in evals], rel=1e-6)
 
 
+@pytest.mark.slow
 def test_eval_video_decodes_with_one_frame_per_step(tmp_path: Path) -> None:
     import cv2
 

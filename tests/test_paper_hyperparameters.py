@@ -23,11 +23,11 @@ from typing import Any
 
 import pytest
 import yaml
+from conftest import ROOT
 
 from difo_cli import recipes
 from difo_cli.envs.registry import TaskSpec, get_task
 
-ROOT = Path(__file__).resolve().parents[1]
 PAPER: dict[str, Any] = yaml.safe_load(Path(__file__).with_name("paper_hyperparameters.yaml").read_text())
 SHIPPED = sorted(
     p.relative_to(ROOT).as_posix()

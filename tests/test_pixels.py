@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from conftest import ROOT, SMOKE, run_episode
 
 from difo_cli import recipes
 from difo_cli.data import ObsSpace, load_demos
@@ -16,8 +17,6 @@ from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 from difo_cli.methods.registry import METHODS
 from difo_cli.workflows.training import train
 
-ROOT = Path(__file__).resolve().parents[1]
-SMOKE = ROOT / "recipes" / "smoke"
 LAYOUTS = {"carracing": (2, 64, 64), "drawer": (3, 64, 64)}
 
 
@@ -80,11 +79,8 @@ def run_expert(name: str, seeds: range) -> list[tuple[float, bool]]:
     for seed in seeds:
         obs, _ = env.reset(seed=seed)
         expert.reset()
-        done, ret = False, 0.0
-        while not done:
-            obs, rew, term, trunc, info = env.step(expert.act(obs))
-            ret, done = ret + float(rew), term or trunc
-        episodes.append((ret, bool(info.get("is_success", False))))
+        ep = run_episode(env, obs, expert.act)
+        episodes.append((ep.total_reward, bool(ep.info.get("is_success", False))))
     env.close()
     return episodes
 
@@ -93,11 +89,13 @@ def test_drawer_expert_closes_the_drawer() -> None:
     assert [success for _, success in run_expert("drawer", range(100, 103))] == [True, True, True]
 
 
+@pytest.mark.slow
 def test_carracing_expert_finishes_laps_above_the_kept_return() -> None:
     returns = [ret for ret, _ in run_expert("carracing", range(100, 102))]
     assert min(returns) >= get_task("carracing").min_return  # type: ignore[operator]
 
 
+@pytest.mark.slow
 def test_pixel_difo_separates_expert_frames_from_random_frames() -> None:
     """Fixed data: the shipped drawer transitions against uniform-noise frames."""
     torch.manual_seed(0)
@@ -124,7 +122,7 @@ def test_pixel_difo_separates_expert_frames_from_random_frames() -> None:
     assert (expert_reward > noise_reward.median()).float().mean() >= 0.95
 
 
-@pytest.mark.parametrize("name", ["difo", "difo-na", "difo-uncond", "gaifo", "waifo", "airlfo"])
+@pytest.mark.parametrize("name", [n for n, m in METHODS.items() if m.discriminator_cls is not None])
 def test_every_discriminator_scores_pixel_transitions(name: str) -> None:
     config = recipes.load(ROOT / "recipes" / "drawer" / f"{name}.yaml").method
     disc = METHODS[name].build(config, get_task("drawer").obs_space, PixelNormalizer())
@@ -143,7 +141,9 @@ def test_every_discriminator_scores_pixel_transitions(name: str) -> None:
         assert disc.reward(obs, obs).shape == (4,)
 
 
-@pytest.mark.parametrize("recipe", ["drawer-difo", "drawer-gaifo", "carracing-difo", "carracing-gaifo"])
+@pytest.mark.parametrize("recipe", ["drawer-difo", "drawer-gaifo",  # CarRacing's rounds take ~10 s each
+                                    pytest.param("carracing-difo", marks=pytest.mark.slow),
+                                    pytest.param("carracing-gaifo", marks=pytest.mark.slow)])
 def test_one_training_round_on_a_pixel_task(recipe: str, tmp_path: Path) -> None:
     loaded = recipes.load(SMOKE / f"{recipe}.yaml")
     run, result = train(loaded, 0, tmp_path, ROOT / "datasets", "pytest")

@@ -2,11 +2,11 @@ import math
 from pathlib import Path
 
 import pytest
+from conftest import ROOT, SMOKE
 
 from difo_cli import recipes
 from difo_cli.errors import RecipeError
 
-ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted(p for p in (ROOT / "recipes").glob("**/*.yaml") if p.parent.name != "sweeps")
 SWEEPS = sorted((ROOT / "recipes" / "sweeps").glob("*.yaml"))
 
@@ -52,7 +52,7 @@ def write(tmp_path: Path, text: str) -> Path:
     return p
 
 
-BASE = (ROOT / "recipes" / "smoke" / "sine-difo.yaml").read_text()
+BASE = (SMOKE / "sine-difo.yaml").read_text()
 
 
 def test_unknown_key_says_did_you_mean(tmp_path: Path) -> None:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT, run_episode
 
 from difo_cli import recipes
 from difo_cli.envs.experts.antmaze import ANTMAZE, AntMazeExpert, heading, policy_input, upright
@@ -23,7 +24,6 @@ from difo_cli.envs.experts.walker import WALKER, make_training_env
 from difo_cli.envs.registry import get_task, make_env
 from difo_cli.workflows.inputs import task_of
 
-ROOT = Path(__file__).resolve().parents[1]
 TINY = PPOExpertTraining(total_steps=512, n_envs=2, n_steps=64, batch_size=64, n_epochs=1,
                          net_arch=(16, 16), checkpoint_every=256)
 
@@ -66,13 +66,9 @@ def test_loaded_policy_is_deterministic_and_in_range(tmp_path: Path) -> None:
 
 def test_walker_runs_the_fixed_horizon_even_when_it_falls() -> None:
     env = make_env(get_task("walker"))
-    env.reset(seed=0)
-    steps, done = 0, False
-    while not done:
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
-        steps += 1
-        done = term or trunc
-    assert steps == 1000 and trunc and not term  # a random walker falls within ~30 steps
+    obs, _ = env.reset(seed=0)
+    ep = run_episode(env, obs, lambda _: env.action_space.sample())
+    assert ep.length == 1000 and ep.truncated and not ep.terminated  # a random walker falls within ~30 steps
     env.close()
 
 
@@ -84,13 +80,9 @@ def test_shipped_walker_expert_meets_the_return_bar() -> None:
     expert = WALKER.expert(env, np.random.default_rng(0),
                            load_expert_policy(WALKER.training, WALKER.make_env, folder))
     obs, _ = env.reset(seed=123)
-    total, done = 0.0, False
-    while not done:
-        obs, rew, term, trunc, _ = env.step(expert.act(obs))
-        total += float(rew)
-        done = term or trunc
+    ep = run_episode(env, obs, expert.act)
     env.close()
-    assert total >= 3500
+    assert ep.total_reward >= 3500
 
 
 def test_heading_frame_of_the_ant() -> None:
@@ -155,12 +147,9 @@ def test_shipped_ant_expert_reaches_goals_in_the_umaze() -> None:
     for seed in range(5):
         obs, _ = env.reset(seed=100 + seed)
         expert.reset()
-        done = False
-        while not done:
-            obs, _, term, trunc, info = env.step(expert.act(obs))
-            done = term or trunc
-        assert trunc and not term
-        assert info["is_success"] == (np.linalg.norm(obs[29:31] - obs[27:29]) <= 0.45)
-        successes += info["is_success"]
+        ep = run_episode(env, obs, expert.act)
+        assert ep.truncated and not ep.terminated
+        assert ep.info["is_success"] == (np.linalg.norm(ep.obs[29:31] - ep.obs[27:29]) <= 0.45)
+        successes += ep.info["is_success"]
     env.close()
     assert successes >= 3  # the expert succeeds in 63% of `difo collect`'s episodes (docs/benchmarks.md)

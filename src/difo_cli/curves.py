@@ -1,6 +1,7 @@
 """Learning curves from run directories: every seed's values grouped by task and recipe, on a
 common step grid, with final and (oracle) best values and the expert's level from the demos'
-metadata. Reads run directories only, so runs of any age plot.
+metadata and any reference levels given (:mod:`difo_cli.levels`). Reads run files as plain data
+(:mod:`difo_cli.rundata`) and imports no training code, so runs of any age plot.
 
 Two sources (``curve``):
 
@@ -20,29 +21,42 @@ import io
 import math
 import re
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from pathlib import Path
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
 from difo_cli.errors import RunError
-from difo_cli.recipes import Recipe
-from difo_cli.runs import RunDir
+from difo_cli.levels import Levels
+from difo_cli.rundata import RunFiles
+from difo_cli.text import mean_std, metric_text
 
 Metric = Literal["auto", "success", "return"]
 Source = Literal["train", "eval"]
-COLUMN = {"success": "success_rate", "return": "return_mean"}
 TRAIN_KEY = {"success": "train/success_rate", "return": "train/return_mean"}
 BEST_HEADER = "best (oracle: max over time)"
 SOURCE_TEXT = {"train": "training episodes", "eval": "eval.csv"}
 FALLBACK_TEXT = "eval.csv: no training episodes"
+EXPERT = "expert"
+TABLE_COLUMNS = ("panel", "curve", "seeds", "metric", "source", "steps", "final_mean", "final_std",
+                 "oracle_best_mean", "oracle_best_std", EXPERT)
+
+
+class HasPath(Protocol):
+    """A run directory: a RunFiles, or anything else that knows its path (a RunDir)."""
+
+    @property
+    def path(self) -> Path: ...
 
 
 @dataclass(frozen=True)
 class Curve:
     """One curve of one panel (by default: one recipe on one task): ``values[seed, i]`` at
     ``steps[i]``, read from ``source`` (``fallback``: eval.csv because the runs have no
-    training episodes although training episodes were asked for)."""
+    training episodes although training episodes were asked for); ``levels``: the reference
+    levels of its panel by name (``expert`` from the demos' metadata unless given)."""
 
     panel: str
     label: str
@@ -52,7 +66,7 @@ class Curve:
     values: np.ndarray
     finals: np.ndarray
     bests: np.ndarray
-    expert: float | None
+    levels: dict[str, float]
     source: str = "eval"
     fallback: bool = False
 
@@ -83,11 +97,15 @@ def _float(value: Any) -> float:
     return float(value) if isinstance(value, int | float) and not isinstance(value, bool) else math.nan
 
 
-def _points(run: RunDir, source: str, unit: str) -> Points:
+def _points(run: RunFiles, source: str, unit: str) -> Points:
     """The run's (step, success, return) rows from ``eval.csv`` or from the training-episode
     rows of ``metrics.jsonl`` (those that carry a ``train/`` success or return key)."""
     if source == "eval":
-        return [(r[unit], r["success_rate"], r["return_mean"]) for r in run.evals()]
+        rows = run.evals()
+        if rows and unit not in rows[0]:
+            raise RunError(f"{run.path / 'eval.csv'}: counts no '{unit}' as its recipe says; restore "
+                           "the run or remove it")
+        return [(r[unit], r["success_rate"], r["return_mean"]) for r in rows]
     return [(float(r[unit]), _float(r.get(TRAIN_KEY["success"])), _float(r.get(TRAIN_KEY["return"])))
             for r in run.metrics() if unit in r and any(k in r for k in TRAIN_KEY.values())]
 
@@ -98,7 +116,7 @@ def _metric_of(points: list[Points], metric: Metric) -> str:
     return "success" if any(not math.isnan(p[1]) for pts in points for p in pts) else "return"
 
 
-def _expert_level(run: RunDir, metric: str) -> float | None:
+def _expert_level(run: RunFiles, metric: str) -> float | None:
     demos = run.meta().get("demos")
     demos = demos.get("metadata") if isinstance(demos, dict) else None
     if not isinstance(demos, dict):
@@ -107,35 +125,51 @@ def _expert_level(run: RunDir, metric: str) -> float | None:
     return float(value) if isinstance(value, int | float) else None
 
 
-def recipe_value(recipe: Recipe, key: str) -> str:
-    """A recipe key as text (``demos.n_trajectories`` → ``"25"``), or a RunError naming it."""
-    node: Any = recipe.model_dump(mode="json")
+def recipe_value(recipe: dict[str, Any], key: str, run: HasPath) -> str:
+    """A key of a run's recipe file as text (``demos.n_trajectories`` → ``"25"``), or a RunError
+    naming it and the file."""
+    node: Any = recipe
     for part in key.split("."):
         if not isinstance(node, dict) or part not in node:
-            raise RunError(f"recipe key '{key}' not found in run recipe '{recipe.name}'; give a key "
-                           "such as task, method.name or demos.n_trajectories")
+            raise RunError(f"recipe key '{key}' not found in run recipe '{recipe.get('name', '?')}' "
+                           f"({run.path / 'recipe.yaml'}); give a key such as task, method.name or "
+                           "demos.n_trajectories")
         node = node[part]
     return str(node)
 
 
-def collect_curves(runs: list[RunDir], metric: Metric = "auto", panel_key: str = "task",
-                   label_key: str | None = None, curve: Source = "train") -> list[Curve]:
+def _levels(panel: str, metric: str, expert: float | None, levels: Levels) -> dict[str, float]:
+    """The panel's reference levels: the demos' expert level, replaced by an explicit one."""
+    found = {} if expert is None else {EXPERT: expert}
+    for level in levels.of_panel(panel):
+        if level.name in TABLE_COLUMNS and level.name != EXPERT:
+            raise RunError(f"{level.where}: level name '{level.name}' is a column of the summary "
+                           "table; choose another name")
+        if metric == "success" and not 0 <= level.value <= 1:
+            raise RunError(f"{level.where}: level '{level.name}' = {level.value:g} on panel '{panel}' "
+                           "is not a success rate; give success as a fraction from 0 to 1 (0.93 for 93%)")
+        found[level.name] = level.value
+    return found
+
+
+def collect_curves(runs: Sequence[HasPath], metric: Metric = "auto", panel_key: str = "task",
+                   label_key: str | None = None, curve: Source = "train",
+                   levels: Levels | None = None) -> list[Curve]:
     """Group runs into panels by ``panel_key`` and curves by ``label_key`` (default: the recipe
     name without its task prefix); seeds are interpolated onto the first seed's steps, cut to
     the shortest seed (a run still training shortens its group's curve). ``curve`` picks the
     source (module docstring); a run without points yet (or without a value of the metric, e.g.
-    before its first training episode ends) is left out."""
-    groups: dict[tuple[str, str], list[tuple[RunDir, Points, str, str]]] = defaultdict(list)
-    for run in runs:
-        recipe = run.recipe()
-        unit = recipe.budget.unit
+    before its first training episode ends) is left out. ``levels`` are drawn in every panel."""
+    groups: dict[tuple[str, str], list[tuple[RunFiles, Points, str, str]]] = defaultdict(list)
+    for run in (RunFiles(r.path) for r in runs):
+        recipe, unit = run.recipe_data(), run.unit()
         # BC counts batches and runs no training episodes: only its evaluations exist.
         source = "eval" if curve == "eval" or unit == "batches" else "train"
         points = _points(run, source, unit)
         if points:
-            label = (recipe_value(recipe, label_key) if label_key
-                     else _label(recipe.name, recipe.task))
-            groups[(recipe_value(recipe, panel_key), label)].append((run, points, source, unit))
+            label = (recipe_value(recipe, label_key, run) if label_key else
+                     _label(recipe_value(recipe, "name", run), recipe_value(recipe, "task", run)))
+            groups[(recipe_value(recipe, panel_key, run), label)].append((run, points, source, unit))
     curves = []
     for (panel, label), members in sorted(groups.items(), key=lambda kv: _natural(kv[0])):
         kinds = {(source, unit) for _, _, source, unit in members}
@@ -159,8 +193,8 @@ def collect_curves(runs: list[RunDir], metric: Metric = "auto", panel_key: str =
         curves.append(Curve(
             panel=panel, label=label, unit=unit, metric=chosen, steps=grid, values=values,
             finals=np.array([v[-1] for _, v in per_seed]), bests=np.array([np.max(v) for _, v in per_seed]),
-            expert=_expert_level(members[0][0], chosen), source=source,
-            fallback=source != curve,
+            levels=_levels(panel, chosen, _expert_level(members[0][0], chosen), levels or Levels()),
+            source=source, fallback=source != curve,
         ))
     if not curves:
         if curve == "eval":
@@ -172,35 +206,32 @@ def collect_curves(runs: list[RunDir], metric: Metric = "auto", panel_key: str =
     return curves
 
 
-def _one_run_per_seed(runs: list[RunDir]) -> list[RunDir]:
+def _one_run_per_seed(runs: list[RunFiles]) -> list[RunFiles]:
     """A seed trained again after a crash (or a sweep rerun) counts once: its finished run, else
     its latest."""
-    chosen: dict[int, RunDir] = {}
+    chosen: dict[int, RunFiles] = {}
     for run in sorted(runs, key=lambda r: (r.status() == "finished", str(r.meta().get("started", "")))):
         chosen[int(run.meta().get("seed", 0))] = run
     return [chosen[seed] for seed in sorted(chosen)]
 
 
-def _mean_std(values: np.ndarray, percent: bool) -> str:
-    mean, std = float(np.mean(values)), float(np.std(values))
-    return f"{mean:.1%} ± {std:.1%}" if percent else f"{mean:.3f} ± {std:.3f}"
-
-
 def summary_table(curves: list[Curve]) -> tuple[str, str]:
     """Markdown and CSV of the final value (the headline) and the oracle best value per curve
-    (mean ± std over seeds), with the source each curve was read from."""
-    lines = [f"| panel | curve | seeds | metric | source | final | {BEST_HEADER} | expert |",
-             "|---|---|---|---|---|---|---|---|"]
+    (mean ± std over seeds), with the source each curve was read from and the reference levels
+    of its panel (a column per level name)."""
+    others = list(dict.fromkeys(n for c in curves for n in c.levels if n != EXPERT))
+    lines = [f"| panel | curve | seeds | metric | source | final | {BEST_HEADER} | {EXPERT} |"
+             + "".join(f" {n} |" for n in others), "|---" * (8 + len(others)) + "|"]
     buf = io.StringIO()
     writer = csv.writer(buf)
-    writer.writerow(["panel", "curve", "seeds", "metric", "source", "steps", "final_mean", "final_std",
-                     "oracle_best_mean", "oracle_best_std", "expert"])
+    writer.writerow([*TABLE_COLUMNS, *others])
     for c in curves:
         pct = c.metric == "success"
-        expert = "" if c.expert is None else (f"{c.expert:.1%}" if pct else f"{c.expert:.3f}")
+        shown = [metric_text(c.levels[n], pct) if n in c.levels else "" for n in (EXPERT, *others)]
         lines.append(f"| {c.panel} | {c.label} | {c.n_seeds} | {c.metric} | {c.source_text} | "
-                     f"**{_mean_std(c.finals, pct)}** | {_mean_std(c.bests, pct)} | {expert} |")
+                     f"**{mean_std(c.finals, pct)}** | {mean_std(c.bests, pct)} | "
+                     + " | ".join(shown) + " |")
         writer.writerow([c.panel, c.label, c.n_seeds, c.metric, "eval-fallback" if c.fallback else c.source,
                          int(c.steps[-1]), np.mean(c.finals), np.std(c.finals), np.mean(c.bests),
-                         np.std(c.bests), "" if c.expert is None else c.expert])
+                         np.std(c.bests), *[c.levels.get(n, "") for n in (EXPERT, *others)]])
     return "\n".join(lines) + "\n", buf.getvalue()

@@ -1,4 +1,4 @@
-"""Errors a user can fix. ``cli.py`` renders them as one line and exits with code 2."""
+"""Errors a user can fix. The CLI (``difo_cli.cli``) renders them as one line and exits with code 2."""
 
 
 class DifoError(Exception):

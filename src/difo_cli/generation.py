@@ -1,4 +1,4 @@
-"""Sample next states from a trained DIFO model (paper §5.4, Fig. 5 and Fig. 6b).
+"""Sample next states from a trained model of s' given s: DIFO's (paper §5.4, Fig. 5 and 6b).
 
 Trajectories are generated autoregressively — ŝ_{t+1} ~ p_φ(· | ŝ_t, c_E) — from the initial
 states of expert demos, and saved next to the expert trajectories they start from.
@@ -13,11 +13,11 @@ import torch
 
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec, make_env
-from difo_cli.methods.difo import DifoDiscriminator
+from difo_cli.methods.base import NextStateSampler
 
 
 def rollouts(
-    model: DifoDiscriminator, demos: DemoSet, n_trajectories: int, length: int, n_steps: int | None,
+    model: NextStateSampler, demos: DemoSet, n_trajectories: int, length: int, n_steps: int | None,
     device: str,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(expert, generated), each (N, length + 1, D); generation starts at the expert's s_0."""
@@ -31,7 +31,7 @@ def rollouts(
 
 
 def one_step_pairs(
-    model: DifoDiscriminator, obs: np.ndarray, n_steps: int | None, device: str
+    model: NextStateSampler, obs: np.ndarray, n_steps: int | None, device: str
 ) -> np.ndarray:
     """ŝ' for each given s (B, D): the generated distribution of Fig. 6b."""
     return model.sample_next_obs(torch.as_tensor(obs, device=device), n_steps).cpu().numpy()

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from difo_cli.errors import DifoError, clip
-from difo_cli.methods.recording import Progress
+from difo_cli.methods.context import Progress
 from difo_cli.recipes import Recipe
 from difo_cli.rl.evaluation import EvalResult
 

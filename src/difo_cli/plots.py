@@ -1,10 +1,9 @@
-"""Figures from files in run directories only (matplotlib, headless)."""
+"""Figures from files in run directories only (matplotlib, headless); no training code."""
 
 from __future__ import annotations
 
 import io
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -12,12 +11,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import LogNorm, SymLogNorm
+from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
+from difo_cli.curves import EXPERT, Curve
 from difo_cli.files import atomic_write_bytes
-
-if TYPE_CHECKING:
-    from difo_cli.curves import Curve
 
 
 def plot_generated(npz: Path, out: Path) -> list[str]:
@@ -88,12 +86,14 @@ def plot_reward(npzs: list[Path], out: Path) -> list[str]:
     return [t for t, _ in panels]
 
 
-def plot_learning_curves(curves: list[Curve], out_stem: Path, title_prefix: str = "") -> list[str]:
+LEVEL_STYLES = (":", "-.", (0, (5, 2, 1, 2)), (0, (1, 3)))
+
+
+def learning_curves_figure(curves: list[Curve], title_prefix: str = "") -> Figure:
     """Fig. 3/4 layout: one panel per task (or other key), mean ± 1 std over seeds per curve, the
-    expert's level dashed; writes ``<out_stem>.png`` and ``.pdf`` and returns the panel titles
-    (in the curves' order). The y label names the curves' source (training episodes or
-    eval.csv); a curve read from another source than its panel's (BC's evaluations among
-    training-episode curves) says so in the legend."""
+    expert's level dashed and every other reference level a labelled dotted line. The y label
+    names the curves' source (training episodes or eval.csv); a curve read from another source
+    than its panel's (BC's evaluations among training-episode curves) says so in the legend."""
     panels = list(dict.fromkeys(c.panel for c in curves))
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False)
     for ax, panel in zip(axes[0], panels, strict=True):
@@ -104,9 +104,15 @@ def plot_learning_curves(curves: list[Curve], out_stem: Path, title_prefix: str 
             note = f", {c.source_text}" if c.fallback else ""
             (line,) = ax.plot(c.steps, mean, label=f"{c.label} (n={c.n_seeds}{note})")
             ax.fill_between(c.steps, mean - std, mean + std, color=line.get_color(), alpha=0.2)
-        experts = {c.expert for c in mine if c.expert is not None}
-        for level in experts:
-            ax.axhline(level, color="k", ls="--", lw=1, label="expert")
+        levels = dict.fromkeys((name, value) for c in mine for name, value in c.levels.items())
+        others = 0
+        for name, value in levels:
+            if name == EXPERT:
+                ax.axhline(value, color="k", ls="--", lw=1, label=name)
+            else:
+                ax.axhline(value, color="0.35", ls=LEVEL_STYLES[others % len(LEVEL_STYLES)], lw=1.2,
+                           label=name)
+                others += 1
         what = "success rate" if main.metric == "success" else "return"
         ax.set(title=f"{title_prefix}{panel}", xlabel=main.unit.replace("_", " "),
                ylabel=f"{what} ({'training episodes' if main.source == 'train' else 'evaluation'})")
@@ -117,9 +123,16 @@ def plot_learning_curves(curves: list[Curve], out_stem: Path, title_prefix: str 
             else "training episodes; eval.csv where marked")
     fig.suptitle(f"mean ± 1 std over seeds\n{what}", fontsize=9)
     fig.tight_layout()
+    return fig
+
+
+def plot_learning_curves(curves: list[Curve], out_stem: Path, title_prefix: str = "") -> list[str]:
+    """:func:`learning_curves_figure`, written to ``<out_stem>.png`` and ``.pdf``; returns the
+    panel titles (in the curves' order)."""
+    fig = learning_curves_figure(curves, title_prefix)
     for fmt in ("png", "pdf"):
         buf = io.BytesIO()
         fig.savefig(buf, format=fmt, dpi=120)
         atomic_write_bytes(out_stem.with_suffix(f".{fmt}"), buf.getvalue())
     plt.close(fig)
-    return panels
+    return list(dict.fromkeys(c.panel for c in curves))

@@ -91,10 +91,16 @@ class Recipe(_Frozen):
     log_every: Annotated[int, Field(gt=0)] = 2_000
     seeds: list[Annotated[int, Field(ge=0, lt=2**32)]] = [0]
     device: Literal["auto", "cpu", "cuda"] = "auto"
-    precision: Literal["fp32", "bf16"] = Field(
-        default="fp32", description="Numeric precision of the discriminator's passes (training and "
-        "reward): bf16 autocast runs ~3× faster on CPUs with AMX and on bf16 CUDA devices; "
-        "fp32 until bf16 is shown not to change learning (issue 14)."
+    precision: Literal["auto", "fp32", "bf16"] = Field(
+        default="auto", description="Numeric precision of the discriminator's passes (training and "
+        "reward). auto: bf16 autocast for vector tasks on CPUs with AMX and CUDA devices of compute "
+        "capability 8+ (~3× faster there, learning unchanged on PointMaze: issue 14), fp32 for pixel "
+        "tasks and elsewhere; meta.json records the choice."
+    )
+    compile: bool = Field(
+        default=False, description="torch.compile the discriminator's networks (inductor; needs a C "
+        "compiler): fewer, fused kernels, at some seconds of compilation per batch shape; results "
+        "match eager up to float rounding, not bit for bit."
     )
     action_noise: Annotated[float, Field(ge=0)] | None = Field(
         default=None, description="σ of Gaussian noise the env adds to every action (default: the "

@@ -23,13 +23,12 @@ import numpy as np
 import torch
 
 from difo_cli import __version__, recipes
-from difo_cli.errors import RunError, clip
+from difo_cli.errors import RunError
 from difo_cli.files import atomic_dir, atomic_write_bytes
 from difo_cli.recipes import Recipe
+from difo_cli.rundata import EVAL_COLUMNS, PROGRESS_COLUMNS, RunFiles, find_runs, read_json
+from difo_cli.rundata import damaged as _damaged
 from difo_cli.versions import git_revision, package_versions
-
-EVAL_COLUMNS = ("return_mean", "return_std", "success_rate", "length_mean", "wall_s")
-PROGRESS_COLUMNS = ("env_steps", "batches")  # what a run counts: env steps, or BC's batches
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -40,21 +39,6 @@ def atomic_torch_save(obj: Any, path: Path) -> None:
     buf = io.BytesIO()
     torch.save(obj, buf)
     atomic_write_bytes(path, buf.getvalue())
-
-
-def _damaged(path: Path, what: str) -> RunError:
-    return RunError(f"{path}: damaged or not a difo file ({clip(what, 120)}); restore it from a backup "
-                    "or remove the run directory and train it again")
-
-
-def read_json(path: Path) -> Any:
-    """A JSON file of a run directory, or a RunError that names it as damaged."""
-    try:
-        return json.loads(path.read_bytes().decode("utf-8"))
-    except OSError as err:
-        raise RunError(f"{path}: cannot read it ({err.strerror})") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise _damaged(path, f"not JSON: {err}") from None
 
 
 def load_tensors(path: Path, map_location: str = "cpu") -> Any:
@@ -89,11 +73,12 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-class RunDir:
-    """One training run of one seed."""
+class RunDir(RunFiles):
+    """One training run of one seed: its plain files (:class:`RunFiles`), the validated
+    recipe, and everything that writes to it."""
 
     def __init__(self, path: Path) -> None:
-        self.path = path
+        super().__init__(path)
         self._events: Any = None  # the TensorBoard writer, opened by the first metric
         self._purge_step: int | None = None  # on resume: drop events logged after the resume point
 
@@ -135,22 +120,10 @@ class RunDir:
     @staticmethod
     def find(path: Path) -> list[RunDir]:
         """``path`` itself if it is a run, else every run below it (e.g. all seeds)."""
-        if (path / "recipe.yaml").is_file():
-            return [RunDir.open(path)]
-        found = sorted(p.parent for p in path.glob("**/recipe.yaml") if (p.parent / "meta.json").is_file())
-        if not found:
-            raise RunError(f"{path}: no run directories found; pass a run made by `difo train` "
-                           "or a folder that contains runs")
-        return [RunDir(p) for p in found]
+        return [RunDir(run.path) for run in find_runs(path)]
 
     def recipe(self) -> Recipe:
         return recipes.load(self.path / "recipe.yaml")
-
-    def meta(self) -> dict[str, Any]:
-        meta = read_json(self.path / "meta.json")
-        if not isinstance(meta, dict) or not isinstance(meta.get("status"), str):
-            raise _damaged(self.path / "meta.json", "not a JSON object with a 'status'")
-        return meta
 
     def seed(self) -> int:
         seed = self.meta().get("seed")
@@ -213,24 +186,6 @@ class RunDir:
                     else "the run may have stopped before its first evaluation")
             raise RunError(f"{self.path}: no checkpoint '{name}' ({path} missing); {have}")
         return path
-
-    def status(self) -> str:
-        """``meta.json``'s status, except that a run marked running whose process is gone (on
-        this host) is ``stopped``: killed, or its machine went down."""
-        meta = self.meta()
-        status = str(meta["status"])
-        pid = meta.get("pid")
-        if status == "running" and meta.get("host") == socket.gethostname() and isinstance(pid, int):
-            stat = Path(f"/proc/{int(meta['pid'])}/stat")
-            try:
-                os.kill(int(meta["pid"]), 0)
-                if stat.exists() and stat.read_text().rsplit(")", 1)[-1].split()[0] == "Z":
-                    return "stopped"  # killed, not yet reaped by its parent
-            except ProcessLookupError:
-                return "stopped"
-            except (PermissionError, OSError):
-                pass
-        return status
 
     # ----------------------------------------------------------------- resume points
 
@@ -314,36 +269,3 @@ class RunDir:
             elif self.checkpoint_dir(name).is_dir():
                 shutil.rmtree(self.checkpoint_dir(name))
         self._purge_step = step + 1
-
-    def metrics(self) -> list[dict[str, Any]]:
-        path = self.path / "metrics.jsonl"
-        if not path.exists():
-            return []
-        rows = []
-        try:
-            lines = path.read_bytes().decode("utf-8").splitlines()
-        except UnicodeDecodeError as err:
-            raise _damaged(path, f"not UTF-8: {err}") from None
-        for i, line in enumerate(lines):
-            try:
-                row = json.loads(line)
-            except json.JSONDecodeError as err:
-                raise _damaged(path, f"line {i + 1} is not JSON: {err}") from None
-            if not isinstance(row, dict):
-                raise _damaged(path, f"line {i + 1} is not a JSON object")
-            rows.append(row)
-        return rows
-
-    def evals(self) -> list[dict[str, float]]:
-        path = self.path / "eval.csv"
-        if not path.exists():
-            return []
-        try:
-            with open(path, encoding="utf-8", newline="") as f:
-                rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
-        except (UnicodeDecodeError, ValueError, TypeError, csv.Error) as err:
-            raise _damaged(path, f"{type(err).__name__}: {err}") from None
-        unit = [c for c in PROGRESS_COLUMNS if rows and c in rows[0]]
-        if rows and (not unit or not all(c in rows[0] for c in ("return_mean", "success_rate"))):
-            raise _damaged(path, f"its columns are not {PROGRESS_COLUMNS[0]}, {', '.join(EVAL_COLUMNS)}")
-        return rows

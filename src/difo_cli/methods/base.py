@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Annotated, ClassVar, NamedTuple
+from typing import Annotated, ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 import torch
@@ -77,6 +77,16 @@ class Discriminator(nn.Module, ABC):
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor,
                terminals: torch.Tensor | None = None) -> torch.Tensor:
         """(B,) policy reward; called under ``torch.no_grad`` in eval mode."""
+
+
+@runtime_checkable
+class NextStateSampler(Protocol):
+    """A capability: a model of s' given s that can be sampled (DIFO's conditional diffusion),
+    which ``difo generate`` and the reward landscape's generated pairs need."""
+
+    def sample_next_obs(self, obs: torch.Tensor, n_steps: int | None = None) -> torch.Tensor:
+        """(B, *S) states → (B, *S) sampled next states."""
+        ...
 
 
 class FrozenReward(Discriminator):

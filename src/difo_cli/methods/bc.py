@@ -14,22 +14,18 @@ serves BCO, on actions its inverse model inferred.
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import TYPE_CHECKING, Annotated, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
 import torch
 from pydantic import BaseModel, ConfigDict, Field
 from stable_baselines3.common.policies import ActorCriticPolicy
+from torch import nn
 
-from difo_cli.methods.recording import ProgressFn, Recorder
+from difo_cli.methods.context import ResumePoint, TrainContext
+from difo_cli.methods.recording import Recorder
 from difo_cli.rl.agents import build_agent, make_vec_env
 from difo_cli.rl.evaluation import EvalResult
-
-if TYPE_CHECKING:  # run-time imports would cycle: recipes → method registry → this module
-    from difo_cli.data import DemoSet
-    from difo_cli.envs.registry import TaskSpec
-    from difo_cli.recipes import Recipe
-    from difo_cli.runs import RunDir
 
 
 class BCConfig(BaseModel):
@@ -89,60 +85,66 @@ class BCFitter:
 
 
 class BCTrainer:
-    def __init__(
-        self, recipe: Recipe, task: TaskSpec, demos: DemoSet, seed: int, device: str,
-        run: RunDir | None = None, progress: ProgressFn | None = None,
-    ) -> None:
-        if not isinstance(recipe.method, BCConfig) or recipe.budget.batches is None:
-            raise ValueError("BCTrainer needs a bc recipe with budget.batches")
-        if not demos.has_actions:
+    """Fits in chunks up to the next log, evaluation or resume point; the budget counts batches."""
+
+    def __init__(self, config: BCConfig, ctx: TrainContext) -> None:
+        if not ctx.demos.has_actions:
             raise ValueError("bc needs demos with actions")
-        self.config, self.total_batches = recipe.method, recipe.budget.batches
-        self.venv = make_vec_env(task, 1, seed)
-        self.agent = build_agent(recipe.rl, self.venv, seed, device)
-        obs = np.concatenate([t.obs[:-1] for t in demos.trajectories])
-        acts = np.concatenate([t.acts for t in demos.trajectories if t.acts is not None])
-        self.obs = torch.as_tensor(obs, device=device)  # pixels stay uint8
-        self.acts = torch.as_tensor(acts.reshape(len(acts), -1), dtype=torch.float32, device=device)
-        self.generator = torch.Generator().manual_seed(seed)
+        self.config, self.total_batches = config, ctx.schedule.total
+        self.venv = make_vec_env(ctx.task, ctx.rl.n_envs, ctx.seed)  # gives the policy its spaces
+        self.agent = build_agent(ctx.rl, self.venv, ctx.seed, ctx.device)
+        trajectories = ctx.demos.trajectories
+        obs = np.concatenate([t.obs[:-1] for t in trajectories])
+        acts = np.concatenate([t.acts for t in trajectories if t.acts is not None])
+        self.obs = torch.as_tensor(obs, device=ctx.device)  # pixels stay uint8
+        self.acts = torch.as_tensor(acts.reshape(len(acts), -1), dtype=torch.float32, device=ctx.device)
+        self.generator = torch.Generator().manual_seed(ctx.seed)
         self.fitter = BCFitter(self.agent.policy, self.config.lr, self.config.ent_weight,  # type: ignore[arg-type]
                                self.config.l2_weight)
-        self.recorder = Recorder(recipe, task, seed, run, progress, self.total_batches, unit="batches")
+        self.recorder = Recorder(ctx)
+        self.sums: dict[str, float] = defaultdict(float)  # batch-weighted stats since the last row
+        self.since_log = 0
 
-    def learn(self, resume_from: RunDir | None = None) -> EvalResult:
-        """Fit in chunks up to the next log, evaluation or resume point; evaluate at the end too."""
-        rec, done = self.recorder, 0
-        sums: dict[str, float] = defaultdict(float)
-        since_log = 0
-        if resume_from is not None:
-            tensors, _, state = rec.load_resume_point(resume_from)
-            self.agent.policy.load_state_dict(tensors["policy"])
-            self.fitter.optimizer.load_state_dict(tensors["optimizer"])
-            self.generator.set_state(tensors["generator"])
-            sums.update(tensors["sums"])
-            done, since_log = int(state["step"]), int(state["since_log"])
-        result: EvalResult | None = None
+    def checkpoint_modules(self) -> dict[str, nn.Module]:
+        return {"policy": self.agent.policy}
+
+    def train_stats(self) -> tuple[float, float]:
+        return float("nan"), float("nan")  # no training episodes
+
+    def metrics_row(self) -> dict[str, Any]:
+        row = {k: v / self.since_log for k, v in self.sums.items()}
+        self.sums.clear()
+        self.since_log = 0
+        return row
+
+    def resume_point(self) -> ResumePoint:
+        tensors = {"policy": self.agent.policy.state_dict(), "optimizer": self.fitter.optimizer.state_dict(),
+                   "generator": self.generator.get_state(), "sums": dict(self.sums)}
+        return ResumePoint(tensors, {}, {"since_log": self.since_log})
+
+    def restore(self) -> int:
+        """Continue from the sink's resume point; returns the batches done."""
+        tensors, _, state = self.recorder.load_resume_point()
+        self.agent.policy.load_state_dict(tensors["policy"])
+        self.fitter.optimizer.load_state_dict(tensors["optimizer"])
+        self.generator.set_state(tensors["generator"])
+        self.sums.update(tensors["sums"])
+        self.since_log = int(state["since_log"])
+        return int(state["step"])
+
+    def learn(self, resume: bool = False) -> EvalResult:
+        rec = self.recorder
+        done = self.restore() if resume else 0
         while done < self.total_batches:
             chunk = min(rec.next_log, rec.next_eval, rec.next_checkpoint, self.total_batches) - done
             for k, v in self.fitter.fit(self.obs, self.acts, chunk, self.config.batch_size,
                                         self.generator).items():
-                sums[k] += v * chunk
-            done, since_log = done + chunk, since_log + chunk
-            if rec.log_due(done) or done == self.total_batches:
-                rec.write_metrics(done, {k: v / since_log for k, v in sums.items()})
-                sums.clear()
-                since_log = 0
-            if rec.eval_due(done) or done == self.total_batches:
-                result = rec.evaluate(self.agent, done, {"policy": self.agent.policy})
-            if rec.checkpoint_due(done) and done < self.total_batches:
-                tensors = {"policy": self.agent.policy.state_dict(),
-                           "optimizer": self.fitter.optimizer.state_dict(),
-                           "generator": self.generator.get_state(), "sums": dict(sums)}
-                rec.save_resume_point(done, tensors, {}, {"since_log": since_log})
-            rec.report(done, float("nan"), float("nan"))
-        if result is None:
+                self.sums[k] += v * chunk
+            done, self.since_log = done + chunk, self.since_log + chunk
+            rec.after_round(done, self, done=done == self.total_batches)
+        if rec.last_eval is None:
             raise RuntimeError("budget.batches must be positive")
-        return result
+        return rec.last_eval
 
     def close(self) -> None:
         self.venv.close()

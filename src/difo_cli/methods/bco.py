@@ -22,7 +22,7 @@ to the action space), which are the ones an expert's transitions can reveal.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Annotated, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
 import torch
@@ -32,15 +32,10 @@ from torch import nn
 
 from difo_cli.methods.base import Normalizer, ObsSpace, input_net, make_normalizer
 from difo_cli.methods.bc import BCFitter
-from difo_cli.methods.recording import RESUME_STREAM, ProgressFn, Recorder, mean_or_nan
+from difo_cli.methods.context import ResumePoint, TrainContext
+from difo_cli.methods.recording import RESUME_STREAM, Recorder, mean_or_nan
 from difo_cli.rl.agents import build_agent, derived_seed, make_vec_env
 from difo_cli.rl.evaluation import EvalResult
-
-if TYPE_CHECKING:  # run-time imports would cycle: recipes → method registry → this module
-    from difo_cli.data import DemoSet
-    from difo_cli.envs.registry import TaskSpec
-    from difo_cli.recipes import Recipe
-    from difo_cli.runs import RunDir
 
 
 class BCOConfig(BaseModel):
@@ -122,35 +117,32 @@ def r2_score(pred: torch.Tensor, target: torch.Tensor) -> float:
 
 
 class BCOTrainer:
-    def __init__(
-        self, recipe: Recipe, task: TaskSpec, demos: DemoSet, seed: int, device: str,
-        run: RunDir | None = None, progress: ProgressFn | None = None,
-    ) -> None:
-        if not isinstance(recipe.method, BCOConfig) or recipe.budget.env_steps is None:
-            raise ValueError("BCOTrainer needs a bco recipe with budget.env_steps")
-        self.config, self.total_steps, self.seed = recipe.method, recipe.budget.env_steps, seed
-        self.venv = make_vec_env(task, recipe.rl.n_envs, seed)
-        self.agent = build_agent(recipe.rl, self.venv, seed, device)
-        pairs = demos.obs_pairs()
+    def __init__(self, config: BCOConfig, ctx: TrainContext) -> None:
+        self.config, self.total_steps, self.seed = config, ctx.schedule.total, ctx.seed
+        n_envs, device = ctx.rl.n_envs, ctx.device
+        self.venv = make_vec_env(ctx.task, n_envs, ctx.seed)
+        self.agent = build_agent(ctx.rl, self.venv, ctx.seed, device)
+        pairs = ctx.demos.obs_pairs()
         self.expert_obs = torch.as_tensor(pairs.obs, device=device)
         self.expert_next_obs = torch.as_tensor(pairs.next_obs, device=device)
-        obs = task.obs_space
+        obs = ctx.task.obs_space
         act_dim = int(np.prod(self.venv.action_space.shape or (1,)))
-        self.inverse = InverseDynamics(obs, act_dim, list(self.config.inverse_hidden),
+        self.inverse = InverseDynamics(obs, act_dim, list(config.inverse_hidden),
                                        make_normalizer(obs, pairs)).to(device)
-        self.inverse_optimizer = torch.optim.Adam(self.inverse.parameters(), lr=self.config.inverse_lr,
-                                                  fused=True)
-        self.buffer = AgentTransitionBuffer(min(self.config.buffer_size, self.total_steps + recipe.rl.n_envs),
-                                            obs, act_dim, device)
-        self.fitter = BCFitter(self.agent.policy, self.config.lr, self.config.ent_weight,  # type: ignore[arg-type]
-                               self.config.l2_weight)
-        self.generator = torch.Generator().manual_seed(seed)
-        self.n_envs = recipe.rl.n_envs
-        self.steps_per_env = max(1, math.ceil(self.config.alpha * len(pairs.obs) / self.n_envs))
-        self.recorder = Recorder(recipe, task, seed, run, progress, self.total_steps)
+        self.inverse_optimizer = torch.optim.Adam(self.inverse.parameters(), lr=config.inverse_lr, fused=True)
+        self.buffer = AgentTransitionBuffer(min(config.buffer_size, self.total_steps + n_envs), obs, act_dim,
+                                            device)
+        self.fitter = BCFitter(self.agent.policy, config.lr, config.ent_weight,  # type: ignore[arg-type]
+                               config.l2_weight)
+        self.generator = torch.Generator().manual_seed(ctx.seed)
+        self.n_envs = n_envs
+        self.steps_per_env = max(1, math.ceil(config.alpha * len(pairs.obs) / n_envs))
+        self.recorder = Recorder(ctx)
         self.episode_returns: list[float] = []
         self.episode_successes: list[float] = []
         self.episodes_before = 0  # episodes finished before a resume (their returns are not kept)
+        self.iterations = 0
+        self.last_stats: dict[str, float] = {}
         self._obs = self.venv.reset()
 
     def collect(self, n_steps_per_env: int) -> None:
@@ -181,22 +173,38 @@ class BCOTrainer:
                                 self.config.batch_size, self.generator)
         return {"bco/inverse_loss": inverse_loss, "bco/buffer_size": float(self.buffer.size()), **stats}
 
-    def save_resume_point(self, steps: int, iterations: int) -> None:
+    # ----------------------------------------------------------------- what the recorder reads
+
+    def checkpoint_modules(self) -> dict[str, nn.Module]:
+        return {"policy": self.agent.policy, "inverse_dynamics": self.inverse}
+
+    def train_stats(self) -> tuple[float, float]:
+        return mean_or_nan(self.episode_successes[-100:]), mean_or_nan(self.episode_returns[-100:])
+
+    def metrics_row(self) -> dict[str, Any]:
+        success, ret = self.train_stats()
+        return {"train/success_rate": success, "train/return_mean": ret,
+                "train/episodes": self.episodes_before + len(self.episode_returns),
+                "bco/iterations": self.iterations, **self.last_stats}
+
+    def resume_point(self) -> ResumePoint:
         b = self.buffer
-        self.recorder.save_resume_point(steps, {
+        tensors = {
             "policy": self.agent.policy.state_dict(), "optimizer": self.fitter.optimizer.state_dict(),
             "inverse": self.inverse.state_dict(), "inverse_optimizer": self.inverse_optimizer.state_dict(),
             "generator": self.generator.get_state(), "episode_returns": self.episode_returns[-100:],
             "episode_successes": self.episode_successes[-100:],
-        }, {"buffer/obs": b.obs.cpu().numpy(), "buffer/acts": b.acts.cpu().numpy(),
-            "buffer/next_obs": b.next_obs.cpu().numpy()},
-            {"iterations": iterations, "n_episodes": self.episodes_before + len(self.episode_returns),
-             "buffer_pos": b.pos,
-             "buffer_full": b.full})
+        }
+        arrays = {"buffer/obs": b.obs.cpu().numpy(), "buffer/acts": b.acts.cpu().numpy(),
+                  "buffer/next_obs": b.next_obs.cpu().numpy()}
+        n_episodes = self.episodes_before + len(self.episode_returns)
+        state = {"iterations": self.iterations, "n_episodes": n_episodes, "buffer_pos": b.pos,
+                 "buffer_full": b.full}
+        return ResumePoint(tensors, arrays, state)
 
-    def restore(self, run: RunDir) -> tuple[int, int]:
-        """Continue from the run's resume point; returns (env steps, iterations) done."""
-        tensors, arrays, state = self.recorder.load_resume_point(run)
+    def restore(self) -> int:
+        """Continue from the sink's resume point; returns the env steps done."""
+        tensors, arrays, state = self.recorder.load_resume_point()
         self.agent.policy.load_state_dict(tensors["policy"])
         self.fitter.optimizer.load_state_dict(tensors["optimizer"])
         self.inverse.load_state_dict(tensors["inverse"])
@@ -210,34 +218,21 @@ class BCOTrainer:
         self.episode_returns = list(tensors["episode_returns"])
         self.episode_successes = list(tensors["episode_successes"])
         self.episodes_before = state["n_episodes"] - len(self.episode_returns)
+        self.iterations = int(state["iterations"])
         steps = int(state["step"])
         self.venv.seed(derived_seed(self.seed, RESUME_STREAM, steps))  # fresh episodes, reproducibly
         self._obs = self.venv.reset()
-        return steps, int(state["iterations"])
+        return steps
 
-    def learn(self, resume_from: RunDir | None = None) -> EvalResult:
-        rec, steps, iterations = self.recorder, 0, 0
-        if resume_from is not None:
-            steps, iterations = self.restore(resume_from)
-        result: EvalResult | None = None
+    def learn(self, resume: bool = False) -> EvalResult:
+        steps = self.restore() if resume else 0
         while steps < self.total_steps:
-            stats = self.iteration()
-            steps, iterations = steps + self.steps_per_env * self.n_envs, iterations + 1
-            done = steps >= self.total_steps
-            train = (mean_or_nan(self.episode_successes[-100:]), mean_or_nan(self.episode_returns[-100:]))
-            if rec.log_due(steps) or done:
-                rec.write_metrics(steps, {"train/success_rate": train[0], "train/return_mean": train[1],
-                                          "train/episodes": self.episodes_before + len(self.episode_returns),
-                                          "bco/iterations": iterations, **stats})
-            if rec.eval_due(steps) or done:
-                result = rec.evaluate(self.agent, steps, {"policy": self.agent.policy,
-                                                          "inverse_dynamics": self.inverse})
-            if rec.checkpoint_due(steps) and not done:
-                self.save_resume_point(steps, iterations)
-            rec.report(steps, *train)
-        if result is None:
+            self.last_stats = self.iteration()
+            steps, self.iterations = steps + self.steps_per_env * self.n_envs, self.iterations + 1
+            self.recorder.after_round(steps, self, done=steps >= self.total_steps)
+        if self.recorder.last_eval is None:
             raise RuntimeError("budget.env_steps must be positive")
-        return result
+        return self.recorder.last_eval
 
     def close(self) -> None:
         self.venv.close()

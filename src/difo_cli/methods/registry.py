@@ -1,31 +1,51 @@
-"""Method name → its Config model and builder; recipes validate ``method`` against this."""
+"""Method name → its Config model and how to build its trainer; recipes validate ``method``
+against this. A discriminator method is its own file plus one line here: the shared
+adversarial trainer runs it."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 from pydantic import Field
 
-from difo_cli.methods import airlfo, bc, bco, difo, difo_na, difo_uncond, gaifo, waifo
-from difo_cli.methods.base import Discriminator, Normalizer, ObsSpace
+from difo_cli.methods import airlfo, bc, bco, difo, difo_na, difo_uncond, gaifo, true_reward, waifo
+from difo_cli.methods.adversarial import AdversarialTrainer
+from difo_cli.methods.base import Discriminator, Normalizer, ObsSpace, make_normalizer
+from difo_cli.methods.context import TrainContext, Trainer
 
 MethodConfig = Annotated[
     difo.DifoConfig | difo_na.DifoNaConfig | difo_uncond.DifoUncondConfig | gaifo.GaifoConfig
-    | waifo.WaifoConfig | airlfo.AirlfoConfig | bco.BCOConfig | bc.BCConfig,
+    | waifo.WaifoConfig | airlfo.AirlfoConfig | bco.BCOConfig | bc.BCConfig
+    | true_reward.TrueRewardConfig,
     Field(discriminator="name"),
 ]
 
 
 @dataclass(frozen=True)
 class MethodInfo:
+    """A method: its config, and either a discriminator (trained by the shared adversarial loop)
+    or a trainer of its own. Capabilities the analysis commands ask for: ``samples_next_states``
+    (a model of s' given s that ``difo generate`` can sample), ``sampled_reward`` (a reward that
+    averages sampled noise, whose spread ``difo reward-stability`` measures)."""
+
     name: str
     config_cls: type[Any]
     description: str
-    discriminator_cls: Callable[[Any, ObsSpace, Normalizer], Discriminator] | None
-    trainer: Literal["adversarial", "bco", "bc"] = "adversarial"
+    discriminator_cls: Callable[[Any, ObsSpace, Normalizer], Discriminator] | None = None
+    trainer_cls: Callable[[Any, TrainContext], Trainer] | None = None
     uses_expert_actions: bool = False
+    samples_next_states: bool = False
+    sampled_reward: bool = False
+
+    def trainer(self, config: Any, ctx: TrainContext) -> Trainer:
+        """The method's trainer on ``ctx``; a discriminator's normaliser is fitted to the demos."""
+        if self.trainer_cls is not None:
+            return self.trainer_cls(config, ctx)
+        obs = ctx.task.obs_space
+        normalizer = make_normalizer(obs, ctx.demos.obs_pairs())
+        return AdversarialTrainer(config, ctx, self.build(config, obs, normalizer))
 
     def build(self, config: Any, obs: ObsSpace, normalizer: Normalizer) -> Discriminator:
         """The method's discriminator for observations ``obs``, normalised by ``normalizer``."""
@@ -40,12 +60,12 @@ METHODS: dict[str, MethodInfo] = {
     "difo": MethodInfo(
         "difo", difo.DifoConfig,
         "conditional diffusion discriminator, reward softplus(λσ(L_A − L_E)) (NeurIPS 2024)",
-        difo.DifoDiscriminator,
+        difo.DifoDiscriminator, samples_next_states=True, sampled_reward=True,
     ),
     "difo-na": MethodInfo(
         "difo-na", difo_na.DifoNaConfig,
         "DIFO ablation: diffusion pre-trained on expert data only, frozen, reward −L_E, no agent data",
-        difo_na.DifoNaReward,
+        difo_na.DifoNaReward, sampled_reward=True,
     ),
     "difo-uncond": MethodInfo(
         "difo-uncond", difo_uncond.DifoUncondConfig,
@@ -70,11 +90,16 @@ METHODS: dict[str, MethodInfo] = {
     "bco": MethodInfo(
         "bco", bco.BCOConfig,
         "inverse dynamics from the agent's own data labels expert (s, s'), then BC (Torabi et al. 2018)",
-        None, trainer="bco",
+        trainer_cls=bco.BCOTrainer,
     ),
     "bc": MethodInfo(
         "bc", bc.BCConfig,
         "PRIVILEGED: behavioural cloning on the expert's actions (not LfO; an upper-bound baseline)",
-        None, trainer="bc", uses_expert_actions=True,
+        trainer_cls=bc.BCTrainer, uses_expert_actions=True,
+    ),
+    "true-reward": MethodInfo(
+        "true-reward", true_reward.TrueRewardConfig,
+        "PRIVILEGED: the RL backend on the env's true reward (not imitation; what RL itself reaches)",
+        trainer_cls=true_reward.TrueRewardTrainer,
     ),
 }

@@ -11,7 +11,7 @@ from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec, get_task
 from difo_cli.errors import RunError, clip
 from difo_cli.files import atomic_save_npz
-from difo_cli.methods.base import Discriminator, make_normalizer
+from difo_cli.methods.base import Discriminator, NextStateSampler, make_normalizer
 from difo_cli.methods.registry import METHODS
 from difo_cli.runs import RunDir, load_tensors, resolve_device, seed_everything
 from difo_cli.workflows.inputs import load_task_demos
@@ -23,19 +23,18 @@ def generate_from_run(
 ) -> Path:
     """Sample from a DIFO run's diffusion model; writes ``generated/<checkpoint>.npz``."""
     from difo_cli import generation
-    from difo_cli.methods.difo import DifoDiscriminator
 
     recipe = run.recipe()
     method = recipe.method.name
-    if method != "difo":
+    if not METHODS[method].samples_next_states:
         raise RunError(f"{run.path}: method '{method}' has no conditional model of "
                        "s' given s; `difo generate` needs a DIFO run")
     if get_task(recipe.task).pixels:
         raise RunError(f"{run.path}: `difo generate` samples vector states; task '{recipe.task}' "
                        "has pixel observations")
     task, demos, model = load_discriminator(run, checkpoint, datasets_root)
-    if not isinstance(model, DifoDiscriminator):
-        raise TypeError("the difo method must build a DifoDiscriminator")
+    if not isinstance(model, NextStateSampler):
+        raise TypeError(f"{method} is registered as sampling next states but its model cannot")
     device = str(next(model.parameters()).device)
     seed_everything(seed)
     out = run.path / "generated" / f"{checkpoint}.npz"
@@ -99,7 +98,6 @@ def reward_landscape(
     """The reward r(s, s') of a 1-D run on a grid over the state space (Fig. 6c–d), plus the
     expert pairs and, for DIFO, generated pairs; writes ``reward/<checkpoint>.npz``."""
     from difo_cli import generation
-    from difo_cli.methods.difo import DifoDiscriminator
 
     task, demos, model = load_discriminator(run, checkpoint, datasets_root)
     if task.obs_dim != 1:
@@ -119,7 +117,7 @@ def reward_landscape(
     arrays = {"axis": axis, "reward": reward.cpu().numpy().reshape(grid, grid),
               "expert_s": pairs.obs, "expert_next": pairs.next_obs,
               "title": np.array(f"{run.recipe().method.name}: {run.path.name}")}
-    if isinstance(model, DifoDiscriminator) and run.recipe().method.name == "difo":
+    if METHODS[run.recipe().method.name].samples_next_states and isinstance(model, NextStateSampler):
         some = pairs.obs[: min(len(pairs.obs), 2000)]
         arrays |= {"pairs_s": some, "pairs_next": generation.one_step_pairs(model, some, n_steps, device)}
     out = run.path / "reward" / f"{checkpoint}.npz"
@@ -135,7 +133,7 @@ def reward_stability(
     ``n_transitions`` expert transitions, per number of denoising samples n; returns rows
     (n, ratio with paired noise, ratio with independent noise)."""
     method = run.recipe().method
-    if not hasattr(method, "n_reward_samples"):
+    if not METHODS[method.name].sampled_reward:
         raise RunError(f"{run.path}: method '{method.name}' computes its reward without sampled "
                        "noise; reward-stability needs a DIFO run")
     rows = []

@@ -7,18 +7,13 @@ import socket
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Protocol
 
 import torch
 
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec
 from difo_cli.errors import RunError
-from difo_cli.methods.adversarial import AdversarialTrainer
-from difo_cli.methods.base import make_normalizer
-from difo_cli.methods.bc import BCTrainer
-from difo_cli.methods.bco import BCOTrainer
-from difo_cli.methods.recording import ProgressFn
+from difo_cli.methods.context import Precision, ProgressFn, RunSink, Schedule, TrainContext, Trainer
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 from difo_cli.rl.evaluation import EvalResult
@@ -26,25 +21,39 @@ from difo_cli.runs import RunDir, resolve_device, seed_everything
 from difo_cli.workflows.inputs import load_task_demos
 
 
-class Trainer(Protocol):
-    def learn(self, resume_from: RunDir | None = None) -> EvalResult: ...
+def schedule_of(recipe: Recipe) -> Schedule:
+    return Schedule(recipe.budget.total, recipe.budget.unit, recipe.log_every, recipe.eval.every,
+                    recipe.eval.episodes, recipe.eval.deterministic, recipe.checkpoint.every,
+                    tuple(recipe.checkpoint.at_fractions))
 
-    def close(self) -> None: ...
+
+def fast_bf16(device: str) -> bool:
+    """bf16 matmuls run fast here: a CPU with AMX, or a CUDA device of compute capability 8+."""
+    if device == "cuda":
+        return torch.cuda.is_bf16_supported() and torch.cuda.get_device_capability()[0] >= 8
+    amx = getattr(torch.cpu, "_is_amx_tile_supported", None)
+    return bool(amx and amx())
+
+
+def resolve_precision(precision: str, device: str, task: TaskSpec) -> Precision:
+    """``auto``: bf16 for vector tasks where bf16 is fast (the MLP U-Net's passes ran 3× faster on
+    this project's AMX CPU, and learning was unchanged: docs/benchmarks.md, issue 14); fp32 for
+    pixels (the 2D U-Net's small convolutions gained nothing) and elsewhere."""
+    if precision == "auto":
+        return "bf16" if fast_bf16(device) and not task.pixels else "fp32"
+    return "bf16" if precision == "bf16" else "fp32"
 
 
 def make_trainer(
-    recipe: Recipe, task: TaskSpec, demos: DemoSet, seed: int, device: str, run: RunDir | None,
-    progress: ProgressFn | None,
+    recipe: Recipe, task: TaskSpec, demos: DemoSet, seed: int, device: str, sink: RunSink | None = None,
+    progress: ProgressFn | None = None, precision: Precision | None = None,
 ) -> Trainer:
-    """The method's trainer: the shared adversarial loop, or BCO's or BC's own."""
-    method = METHODS[recipe.method.name]
-    if method.trainer == "bc":
-        return BCTrainer(recipe, task, demos, seed, device, run, progress)
-    if method.trainer == "bco":
-        return BCOTrainer(recipe, task, demos, seed, device, run, progress)
-    obs = task.obs_space
-    discriminator = method.build(recipe.method, obs, make_normalizer(obs, demos.obs_pairs()))
-    return AdversarialTrainer(recipe, task, demos, discriminator, seed, device, run, progress)
+    """The recipe's method's trainer, given only what it needs of the recipe and the run
+    (``precision``: as resolved for the run, by default from the recipe on this device)."""
+    precision = precision or resolve_precision(recipe.precision, device, task)
+    ctx = TrainContext(task, demos, recipe.rl, seed, device, schedule_of(recipe), precision, recipe.compile,
+                       sink, progress)
+    return METHODS[recipe.method.name].trainer(recipe.method, ctx)
 
 
 def _prepare(recipe: Recipe) -> str:
@@ -84,11 +93,13 @@ def train(
     run = RunDir.create(runs_root, recipe, seed, command, device)
     if on_run_created is not None:
         on_run_created(run)
-    run.update_meta(demos={"dataset": recipe.demos.dataset, "n_trajectories": len(demos.trajectories),
+    precision = resolve_precision(recipe.precision, device, task)
+    run.update_meta(precision=precision,
+                    demos={"dataset": recipe.demos.dataset, "n_trajectories": len(demos.trajectories),
                            "n_transitions": demos.n_transitions, "metadata": demos.metadata})
     try:
         seed_everything(seed)
-        trainer = make_trainer(recipe, task, demos, seed, device, run, progress)
+        trainer = make_trainer(recipe, task, demos, seed, device, run, progress, precision)
     except BaseException as err:
         run.log(f"failed: {type(err).__name__}: {err}")
         run.finish("failed")
@@ -107,8 +118,11 @@ def resume(run: RunDir, datasets_root: Path, command: str,
     recipe, meta, seed = run.recipe(), run.meta(), run.seed()
     device = _prepare(recipe)
     task, demos = load_task_demos(recipe, datasets_root)
-    trainer = make_trainer(recipe, task, demos, seed, device, run, progress)
+    recorded = meta.get("precision")  # what the run trained with, whatever this device would pick
+    precision = (recorded if recorded in ("fp32", "bf16")
+                 else resolve_precision(recipe.precision, device, task))
+    trainer = make_trainer(recipe, task, demos, seed, device, run, progress, precision)
     run.update_meta(status="running", finished=None, host=socket.gethostname(), pid=os.getpid(),
                     resumed=[*meta.get("resumed", []), {"command": command,
                                                         "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}])
-    return _run_trainer(run, lambda: trainer.learn(resume_from=run), trainer)
+    return _run_trainer(run, lambda: trainer.learn(resume=True), trainer)

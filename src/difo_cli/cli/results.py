@@ -1,0 +1,119 @@
+"""What the commands that read finished runs orchestrate: ``difo runs`` (a listing),
+``difo eval`` (reload and evaluate) and ``difo plot`` (learning curves from run files)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from difo_cli.cli.render import console, print_problem, print_results, print_table, table
+from difo_cli.errors import DifoError
+from difo_cli.text import success_or_return
+
+if TYPE_CHECKING:
+    from difo_cli.curves import Metric, Source
+    from difo_cli.levels import Levels
+    from difo_cli.recipes import Recipe
+    from difo_cli.runs import RunDir
+
+
+def list_runs(root: Path) -> None:
+    """One row per run under ``root``; a damaged run is a row that says so, and a line below."""
+    from difo_cli.runs import RunDir
+
+    listing = table("run", "status", "progress", "last eval", "started", "command", wrap=("command",))
+    damaged = []
+    for run in RunDir.find(root):
+        name = str(run.path.relative_to(root) if run.path.is_relative_to(root) else run.path)
+        try:
+            meta, recipe, evals = run.meta(), run.recipe(), run.evals()
+            row = _run_row(run, meta, recipe, evals)
+        except DifoError as err:
+            damaged.append(str(err))
+            listing.add_row(name, "damaged", "", "", "", "see below")
+            continue
+        listing.add_row(name, *row)
+    print_table(listing)
+    for message in damaged:
+        print_problem("damaged run", message, colour="yellow")
+
+
+def _run_row(run: RunDir, meta: dict[str, object], recipe: Recipe, evals: list[dict[str, float]]
+             ) -> tuple[str, ...]:
+    """The columns after the name of one `difo runs` row."""
+    rows = run.metrics()
+    unit = recipe.budget.unit
+    try:
+        done = max([int(r.get(unit, 0)) for r in rows[-1:]] + [int(e[unit]) for e in evals[-1:]] + [0])
+    except (KeyError, TypeError, ValueError):
+        raise DifoError(f"{run.path}: metrics.jsonl/eval.csv do not count '{unit}' as its recipe "
+                        "says; restore the run or remove it") from None
+    last = ""
+    if evals:
+        e = evals[-1]
+        last = f"{success_or_return(e['success_rate'], e['return_mean'])} @ {int(e[unit]):,}"
+    return (run.status(), f"{done:,}/{recipe.budget.total:,}", last,
+            str(meta.get("started", "")), str(meta.get("command", "")))
+
+
+def evaluate_runs(run_dir: Path, episodes: int, checkpoint: str, deterministic: bool, seed: int,
+                  video_episodes: int | None) -> None:
+    """Evaluate every run under ``run_dir`` from ``checkpoint`` (and record ``video_episodes``
+    videos each, when given), after checking that all of them can be read."""
+    from difo_cli.runs import RunDir, load_tensors
+    from difo_cli.workflows.evaluation import evaluate_run, record_run_videos
+
+    found = RunDir.find(run_dir)
+    for run in found:  # every run readable before the first is evaluated (and videos written)
+        run.meta()
+        run.recipe()
+        load_tensors(run.checkpoint_file(checkpoint, "policy.pt"))
+    chosen = (" (oracle: selected by ground-truth evaluation during training)"
+              if checkpoint == "best" else " (end of training)")
+    actions = "deterministic" if deterministic else "stochastic"
+    console.print(f"checkpoint '{checkpoint}'{chosen}; {actions} actions; "
+                  f"{episodes} episodes per run, env seed {seed}", highlight=False, soft_wrap=True)
+    results = []
+    for run in found:
+        result = evaluate_run(run, episodes, checkpoint, deterministic, seed)
+        results.append((run.meta().get("seed", "?"), run, result))
+        if video_episodes is not None:
+            for path in record_run_videos(run, checkpoint, video_episodes, deterministic, seed):
+                console.print(f"video → {path}")
+    print_results(results, f"evaluation of '{checkpoint}' checkpoints, {actions} actions")
+
+
+def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label: str | None,
+              curve: Source, levels: Levels) -> None:
+    """Learning curves of the runs the patterns name, with ``levels`` over those of any
+    ``levels.yaml`` in a folder given; writes the figure and its summary table beside ``out``."""
+    import glob
+
+    from difo_cli import levels as reference
+    from difo_cli.curves import collect_curves, summary_table
+    from difo_cli.files import atomic_write_bytes
+    from difo_cli.plots import plot_learning_curves
+    from difo_cli.rundata import find_runs
+
+    paths = [Path(p) for pattern in patterns for p in (sorted(glob.glob(pattern)) or [pattern])]
+    runs = {run.path.resolve(): run for p in paths for run in find_runs(p)}
+    from_files, files = reference.beside([p for p in paths if p.is_dir()])
+    curves = collect_curves(list(runs.values()), metric, panels, label, curve, from_files.then(levels))
+    titles = plot_learning_curves(curves, out, "" if panels == "task" else f"{panels} = ")
+    markdown, table_csv = summary_table(curves)
+    atomic_write_bytes(out.with_suffix(".md"), markdown.encode())
+    atomic_write_bytes(out.with_suffix(".csv"), table_csv.encode())
+    console.print(markdown, highlight=False, markup=False, soft_wrap=True)
+    console.print("curves from " + ("the training episodes (metrics.jsonl: the last 100 stochastic "
+                  "training episodes, the paper's curves)" if curve == "train" else
+                  "eval.csv (deterministic evaluation episodes on a separate env)")
+                  + "; best = oracle: the maximum over time of the ground-truth metric",
+                  highlight=False, soft_wrap=True)
+    for c in curves:
+        if c.fallback:
+            console.print(f"note: {c.panel} / {c.label} has no training episodes (BC trains on "
+                          "batches): drawn from eval.csv, marked in the legend and table",
+                          highlight=False, soft_wrap=True)
+    for path in files:
+        console.print(f"levels from {path}", highlight=False, soft_wrap=True)
+    console.print(f"{len(runs)} runs, panels: {', '.join(titles)} → {out}.png, .pdf, .md, .csv")

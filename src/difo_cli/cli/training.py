@@ -1,0 +1,166 @@
+"""What ``difo train`` and ``difo sweep`` orchestrate: load and check the recipes, then train
+in this process (one job) or on a launcher (several), and report the final evaluations."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from contextlib import nullcontext
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import typer
+from rich.live import Live
+
+from difo_cli.cli.progress import SeedBoard, training_bar
+from difo_cli.cli.render import console, print_problem, print_results, print_table, table
+
+if TYPE_CHECKING:
+    from difo_cli import launch
+    from difo_cli.launch import SeedOutcome
+    from difo_cli.recipes import Recipe
+
+
+@dataclass(frozen=True)
+class Where:
+    """Where runs go and how they are launched, as the command line gave it."""
+
+    runs: Path
+    datasets: Path
+    command: str
+    launcher: str = "local"
+    address: str | None = None
+    jobs: int | None = None
+
+
+def check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> None:
+    """What a worker process would refuse (the device, the demos and their fit with the task),
+    checked here first, so that bad input fails with one line before any log or run is written."""
+    from difo_cli.runs import resolve_device
+    from difo_cli.workflows.inputs import load_task_demos
+
+    seen = set()
+    for recipe in recipe_list:
+        key = (recipe.task, recipe.action_noise, recipe.demos, recipe.method.name, recipe.device)
+        if key not in seen:
+            seen.add(key)
+            resolve_device(recipe.device)
+            load_task_demos(recipe, datasets)
+
+
+def resume_run(run_dir: Path, datasets: Path, command: str) -> None:
+    """Continue a stopped run here, behind a progress bar."""
+    from difo_cli.runs import RunDir
+    from difo_cli.workflows.training import resume
+
+    run = RunDir.open(run_dir)
+    with training_bar(f"resume seed {run.meta().get('seed')}", run.recipe().budget.total) as show:
+        result = resume(run, datasets, command, show)
+    print_results([(run.meta().get("seed", "?"), run, result)], "final evaluation")
+
+
+def train_recipe(recipe_path: Path, sets: list[str], seeds: int | None, start_seed: int,
+                 seed: int | None, collect_missing: bool, where: Where) -> None:
+    """Train the recipe for its seeds (``--seeds``/``--seed``, else the recipe's): in this
+    process when one job runs at a time, else on the launcher."""
+    from difo_cli import launch, recipes
+    from difo_cli.workflows.collection import ensure_demos
+
+    recipe = recipes.load(recipe_path, sets)
+    seed_list = (list(range(start_seed, start_seed + seeds)) if seeds is not None
+                 else [seed] if seed is not None else recipe.seeds)
+    if collect_missing:
+        ensure_demos(recipe, where.datasets, where.command)
+    check_before_launch([recipe], where.datasets)  # before any progress bar, log or run directory
+    workers = min(where.jobs or launch.default_jobs(len(seed_list)), len(seed_list))
+    if workers == 1 and where.launcher == "local":
+        _train_in_process(recipe, seed_list, where)
+        return
+    threads = launch.threads_per_job(workers)
+    seed_jobs = [launch.SeedJob(recipe, s, where.runs.resolve(), where.datasets.resolve(), where.command,
+                                threads) for s in seed_list]
+    console.print(f"{len(seed_list)} seeds on {where.launcher}" + (
+        f", {workers} at a time, {threads} torch thread(s) each" if where.launcher == "local" else "")
+        + f"; logs in {where.runs / recipe.name / 'logs'}")
+    _print_outcomes(_run_jobs(seed_jobs, [f"seed {s}" for s in seed_list], workers, where))
+
+
+def _train_in_process(recipe: Recipe, seed_list: list[int], where: Where) -> None:
+    from difo_cli.workflows.training import train as train_one
+
+    results = []
+    for s in seed_list:
+        with training_bar(f"seed {s}", recipe.budget.total) as show:
+            run, result = train_one(recipe, s, where.runs, where.datasets, where.command, show)
+        console.print(f"seed {s}: {run.path}")
+        results.append((s, run, result))
+    print_results(results, "final evaluation")
+
+
+def _run_jobs(jobs: list[launch.SeedJob], labels: list[str], workers: int, where: Where
+              ) -> list[SeedOutcome]:
+    """Run jobs on the local process pool or Ray, behind one live table (a line per evaluation
+    when the output is not a terminal)."""
+    from difo_cli import launch
+
+    board = SeedBoard(labels)
+    with Live(board.table(), console=console, auto_refresh=False,
+              redirect_stdout=False) if console.is_terminal else nullcontext() as live:
+
+        def on_report(index: int, report: object) -> None:
+            line = board.update(index, report)
+            if live is not None:
+                live.update(board.table(), refresh=True)
+            elif line:
+                console.print(line, highlight=False)
+
+        if where.launcher == "ray":
+            return launch.run_ray(jobs, where.address, on_report)
+        return launch.run_local(jobs, workers, on_report)
+
+
+def _print_outcomes(outcomes: Sequence[SeedOutcome], labels: Sequence[str] | None = None) -> None:
+    """The final-evaluation table, then one line per failed job with its log; exit 1 if any failed."""
+    from difo_cli.runs import RunDir
+
+    names = list(labels) if labels is not None else [str(o.seed) for o in outcomes]
+    done = [(name, RunDir(o.run_path), o.result) for name, o in zip(names, outcomes, strict=True)
+            if o.error is None and o.run_path is not None and o.result is not None]
+    if done:
+        print_results(done, "final evaluation")
+    failed = [(name, o) for name, o in zip(names, outcomes, strict=True) if o.error is not None]
+    for name, o in failed:
+        print_problem(f"seed {name} failed" if labels is None else f"{name} failed",
+                      f"{o.error} (log: {o.log_path})")
+    if failed:
+        raise typer.Exit(1)
+
+
+def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where) -> None:
+    """Plan the sweep, print the plan, and (unless ``dry_run``) run what is not finished."""
+    from difo_cli import launch
+    from difo_cli.sweeps import load_spec, plan
+
+    spec = load_spec(spec_path)
+    points = plan(spec, spec_path, where.runs, tuple(sets))
+    todo = [pt for pt in points if pt.action != "skip"]
+    if not dry_run:  # a dry run may plan a sweep whose demos are still to be collected
+        check_before_launch([pt.recipe for pt in todo], where.datasets)
+    listing = table("run", "seed", "overrides", "action", wrap=("overrides",), title=f"sweep {spec.name}")
+    for pt in points:
+        listing.add_row(pt.recipe.name, str(pt.seed), " ".join(pt.overrides) or "–",
+                        pt.action + (f" ({pt.run})" if pt.run else ""))
+    print_table(listing)
+    console.print(f"{len(points)} runs: {len(todo)} to run "
+                  f"({sum(pt.action == 'resume' for pt in todo)} resumed), "
+                  f"{len(points) - len(todo)} finished already")
+    if dry_run or not todo:
+        return
+    workers = min(where.jobs or launch.default_jobs(len(todo)), len(todo))
+    threads = launch.threads_per_job(workers)
+    seed_jobs = [launch.SeedJob(pt.recipe, pt.seed, where.runs.resolve(), where.datasets.resolve(),
+                                where.command, threads, pt.run and pt.run.resolve()) for pt in todo]
+    labels = [f"{pt.recipe.name} s{pt.seed}" for pt in todo]
+    _print_outcomes(_run_jobs(seed_jobs, labels, workers, where), labels)
+    names = sorted({pt.recipe.name for pt in points})
+    console.print("plot it: difo plot " + " ".join(str(where.runs / n) for n in names))

@@ -1,0 +1,177 @@
+"""How the agent gets its reward from the discriminator: chosen once per run, each source
+building the agent it needs and owning its part of a resume point.
+
+- :class:`ReplayRelabelling` (SAC): rewards are recomputed by the *current* discriminator
+  whenever SAC samples a batch, one call per round; agent rows for the discriminator come
+  uniformly from the whole replay history (official notes §2.3).
+- :class:`CollectionTimeReward` (PPO): rewards are fixed when the rollout is collected; agent
+  rows come from the last ``disc_buffer_size`` collected transitions.
+- :class:`EnvReward` (the ``true-reward`` reference): the env's own reward; no discriminator.
+- :class:`FrozenPretrainedReward` (DIFO-NA): a reward pre-trained on expert rows before RL and
+  never updated after, applied at collection time for either backend (it cannot go stale),
+  with SB3's ``VecNormalize`` return scaling when the method asks for it (official notes §3.6).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any, Protocol
+
+import numpy as np
+import torch
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+
+from difo_cli.methods.base import Discriminator, FrozenReward
+from difo_cli.methods.resume import replay_arrays, restore_replay
+from difo_cli.rl.agents import PPOConfig, RLConfig, SACConfig, build_agent
+from difo_cli.rl.relabel import RelabelingReplayBuffer, RewardFn
+from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv
+
+
+class AgentTransitions(Protocol):
+    """Where the discriminator's agent rows come from (SAC's replay buffer or PPO's history)."""
+
+    def size(self) -> int: ...
+
+    def sample_obs_pairs(self, batch_size: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]: ...
+
+
+class Pretrainer(Protocol):
+    def pretrain(self, model: FrozenReward) -> None: ...
+
+
+class RewardSource(ABC):
+    """The agent, the envs it steps (wrapped as the source needs), and where the
+    discriminator's agent rows come from (None: it never trains on agent data)."""
+
+    agent: SAC | PPO
+    venv: VecEnv
+    agent_transitions: AgentTransitions | None = None
+
+    @abstractmethod
+    def learned_reward_mean(self) -> float:
+        """Mean learned reward (before any normalisation) of the last SAC batch or env step."""
+
+    def before_learning(self, trainer: Pretrainer) -> None:  # noqa: B027 (an optional hook)
+        """Called once, before the first round of a run that is not resumed."""
+
+    def after_round(self) -> None:  # noqa: B027 (an optional hook)
+        """Called at the end of each rollout, after the discriminator's steps."""
+
+    @abstractmethod
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """This source's part of a resume point: arrays and JSON state."""
+
+    @abstractmethod
+    def restore(self, arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None: ...
+
+
+class ReplayRelabelling(RewardSource):
+    def __init__(self, venv: VecEnv, rl: SACConfig, reward: RewardFn, seed: int, device: str) -> None:
+        agent = build_agent(rl, venv, seed, device, RelabelingReplayBuffer)
+        if not isinstance(agent, SAC) or not isinstance(agent.replay_buffer, RelabelingReplayBuffer):
+            raise TypeError("replay relabelling needs SAC with a RelabelingReplayBuffer")
+        self.agent, self.sac, self.venv = agent, agent, venv
+        self.buffer: RelabelingReplayBuffer = agent.replay_buffer
+        self.buffer.reward_fn = reward
+        self.agent_transitions = self.buffer
+
+    def learned_reward_mean(self) -> float:
+        return float(self.buffer.last_reward_mean)
+
+    def after_round(self) -> None:
+        # SB3 trains next (same condition, same counts): its batches, relabelled by the
+        # discriminator that the round's updates just left, in one call.
+        if self.sac.num_timesteps > self.sac.learning_starts:
+            self.buffer.prepare_round(self.sac.gradient_steps, self.sac.batch_size)
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        arrays, where = replay_arrays(self.buffer)
+        return arrays, {"replay": where}
+
+    def restore(self, arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None:
+        restore_replay(self.buffer, arrays, state["replay"])
+
+
+class CollectionTimeReward(RewardSource):
+    def __init__(self, venv: VecEnv, rl: PPOConfig, reward: RewardFn, seed: int, device: str) -> None:
+        self.rewarded = LearnedRewardVecEnv(venv, reward, rl.disc_buffer_size, device)
+        self.venv = self.rewarded
+        self.agent = build_agent(rl, self.venv, seed, device)
+        self.agent_transitions = self.history = self.rewarded.history
+
+    def learned_reward_mean(self) -> float:
+        return self.rewarded.last_reward_mean
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        h = self.history
+        return ({"history/obs": h.obs, "history/next_obs": h.next_obs, "history/terminals": h.terminals},
+                {"history": {"pos": h.pos, "full": h.full}})
+
+    def restore(self, arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None:
+        h = self.history
+        h.obs[:], h.next_obs[:] = arrays["history/obs"], arrays["history/next_obs"]
+        h.terminals[:] = arrays["history/terminals"]
+        h.pos, h.full = state["history"]["pos"], state["history"]["full"]
+
+
+class EnvReward(RewardSource):
+    def __init__(self, venv: VecEnv, rl: SACConfig | PPOConfig, seed: int, device: str) -> None:
+        self.venv, self.agent = venv, build_agent(rl, venv, seed, device)
+
+    def learned_reward_mean(self) -> float:
+        return float("nan")
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        if not isinstance(self.agent, SAC) or self.agent.replay_buffer is None:
+            return {}, {}
+        arrays, where = replay_arrays(self.agent.replay_buffer)
+        return arrays, {"replay": where}
+
+    def restore(self, arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None:
+        if isinstance(self.agent, SAC) and self.agent.replay_buffer is not None:
+            restore_replay(self.agent.replay_buffer, arrays, state["replay"])
+
+
+class FrozenPretrainedReward(RewardSource):
+    def __init__(self, venv: VecEnv, rl: SACConfig | PPOConfig, model: FrozenReward, reward: RewardFn,
+                 seed: int, device: str) -> None:
+        self.model = model
+        self.rewarded = LearnedRewardVecEnv(venv, reward, 1, device)
+        self.normalized = (VecNormalize(self.rewarded, norm_obs=False, norm_reward=True, gamma=rl.gamma)
+                           if model.normalize_reward else None)
+        self.venv = self.normalized or self.rewarded
+        self.agent = build_agent(rl, self.venv, seed, device)
+
+    def learned_reward_mean(self) -> float:
+        return self.rewarded.last_reward_mean
+
+    def before_learning(self, trainer: Pretrainer) -> None:
+        trainer.pretrain(self.model)
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        if self.normalized is None:
+            return {}, {}
+        rms = self.normalized.ret_rms
+        return {"ret_rms/mean": np.asarray(rms.mean), "ret_rms/var": np.asarray(rms.var),
+                "ret_rms/count": np.asarray(rms.count)}, {}
+
+    def restore(self, arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None:
+        self.model.requires_grad_(False)
+        if self.normalized is not None:
+            rms = self.normalized.ret_rms
+            rms.mean, rms.var = arrays["ret_rms/mean"], arrays["ret_rms/var"]
+            rms.count = float(arrays["ret_rms/count"])
+
+
+def reward_source(discriminator: Discriminator, venv: VecEnv, rl: RLConfig, reward: RewardFn, seed: int,
+                  device: str) -> RewardSource:
+    """The one place the source is chosen: by the model (frozen or learned) and the backend."""
+    if isinstance(discriminator, FrozenReward) and isinstance(rl, SACConfig | PPOConfig):
+        return FrozenPretrainedReward(venv, rl, discriminator, reward, seed, device)
+    if isinstance(rl, SACConfig):
+        return ReplayRelabelling(venv, rl, reward, seed, device)
+    if isinstance(rl, PPOConfig):
+        return CollectionTimeReward(venv, rl, reward, seed, device)
+    raise ValueError(f"adversarial training needs rl.algo sac or ppo, not {rl.algo}")

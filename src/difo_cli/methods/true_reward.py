@@ -1,0 +1,37 @@
+"""The RL backend on the env's own reward: PRIVILEGED, not imitation.
+
+It reads no demonstrations and learns from the task's true reward with the recipe's SAC or PPO
+settings, on the same harness (envs, seeds, schedule, evaluation) as the imitation methods. It
+is the reference for what RL itself reaches at a budget: where the backend does not learn a
+task from the true reward within the budget, no imitation method on that backend can be
+expected to (issue 15).
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar, Literal
+
+from pydantic import BaseModel, ConfigDict
+
+from difo_cli.methods.context import TrainContext
+from difo_cli.methods.online import OnlineTrainer
+from difo_cli.methods.recording import Recorder
+from difo_cli.methods.reward_sources import EnvReward
+from difo_cli.rl.agents import PPOConfig, SACConfig, make_vec_env
+
+
+class TrueRewardConfig(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    budget_unit: ClassVar[str] = "env_steps"
+    rl_algos: ClassVar[tuple[str, ...]] = ("sac", "ppo")
+
+    name: Literal["true-reward"] = "true-reward"
+
+
+class TrueRewardTrainer(OnlineTrainer):
+    def __init__(self, config: TrueRewardConfig, ctx: TrainContext) -> None:
+        if not isinstance(ctx.rl, SACConfig | PPOConfig):
+            raise ValueError(f"true-reward trains SAC or PPO, not {ctx.rl.algo}")
+        recorder = Recorder(ctx)
+        super().__init__(ctx, recorder, EnvReward(make_vec_env(ctx.task, ctx.rl.n_envs, ctx.seed), ctx.rl,
+                                                  ctx.seed, ctx.device))

@@ -1,0 +1,144 @@
+"""A run directory read as plain data: ``recipe.yaml`` as a mapping (not a validated Recipe),
+``meta.json``, ``metrics.jsonl`` and ``eval.csv``. It imports no training code, so a run whose
+recipe predates a renamed or removed field still reads (and plots), and reading is quick.
+
+Writing run directories, checkpoints and resuming stay with :class:`difo_cli.runs.RunDir`."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import socket
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from difo_cli.errors import RunError, clip
+
+EVAL_COLUMNS = ("return_mean", "return_std", "success_rate", "length_mean", "wall_s")
+PROGRESS_COLUMNS = ("env_steps", "batches")  # what a run counts: env steps, or BC's batches
+
+
+def damaged(path: Path, what: str) -> RunError:
+    """The error for a run file that exists but cannot be what difo wrote."""
+    return RunError(f"{path}: damaged or not a difo file ({clip(what, 120)}); restore it from a backup "
+                    "or remove the run directory and train it again")
+
+
+def read_json(path: Path) -> Any:
+    """A JSON file of a run directory, or a RunError that names it as damaged."""
+    try:
+        return json.loads(path.read_bytes().decode("utf-8"))
+    except OSError as err:
+        raise RunError(f"{path}: cannot read it ({err.strerror})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise damaged(path, f"not JSON: {err}") from None
+
+
+class RunFiles:
+    """The files of one run of one seed, read on demand."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def recipe_data(self) -> dict[str, Any]:
+        """``recipe.yaml`` as written, keys the current code does not know included."""
+        path = self.path / "recipe.yaml"
+        try:
+            recipe = yaml.safe_load(path.read_bytes().decode("utf-8"))
+        except OSError as err:
+            raise RunError(f"{path}: cannot read it ({err.strerror})") from None
+        except (UnicodeDecodeError, yaml.YAMLError) as err:
+            raise damaged(path, f"not YAML: {err}") from None
+        if not isinstance(recipe, dict):
+            raise damaged(path, "not a YAML mapping")
+        return recipe
+
+    def meta(self) -> dict[str, Any]:
+        meta = read_json(self.path / "meta.json")
+        if not isinstance(meta, dict) or not isinstance(meta.get("status"), str):
+            raise damaged(self.path / "meta.json", "not a JSON object with a 'status'")
+        return meta
+
+    def status(self) -> str:
+        """``meta.json``'s status, except that a run marked running whose process is gone (on
+        this host) is ``stopped``: killed, or its machine went down."""
+        meta = self.meta()
+        status = str(meta["status"])
+        pid = meta.get("pid")
+        if status == "running" and meta.get("host") == socket.gethostname() and isinstance(pid, int):
+            stat = Path(f"/proc/{pid}/stat")
+            try:
+                os.kill(pid, 0)
+                if stat.exists() and stat.read_text().rsplit(")", 1)[-1].split()[0] == "Z":
+                    return "stopped"  # killed, not yet reaped by its parent
+            except ProcessLookupError:
+                return "stopped"
+            except (PermissionError, OSError):
+                pass
+        return status
+
+    def metrics(self) -> list[dict[str, Any]]:
+        path = self.path / "metrics.jsonl"
+        if not path.exists():
+            return []
+        rows = []
+        try:
+            lines = path.read_bytes().decode("utf-8").splitlines()
+        except UnicodeDecodeError as err:
+            raise damaged(path, f"not UTF-8: {err}") from None
+        for i, line in enumerate(lines):
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError as err:
+                raise damaged(path, f"line {i + 1} is not JSON: {err}") from None
+            if not isinstance(row, dict):
+                raise damaged(path, f"line {i + 1} is not a JSON object")
+            rows.append(row)
+        return rows
+
+    def evals(self) -> list[dict[str, float]]:
+        path = self.path / "eval.csv"
+        if not path.exists():
+            return []
+        try:
+            with open(path, encoding="utf-8", newline="") as f:
+                rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        except (UnicodeDecodeError, ValueError, TypeError, csv.Error) as err:
+            raise damaged(path, f"{type(err).__name__}: {err}") from None
+        unit = [c for c in PROGRESS_COLUMNS if rows and c in rows[0]]
+        if rows and (not unit or not all(c in rows[0] for c in ("return_mean", "success_rate"))):
+            raise damaged(path, f"its columns are not {PROGRESS_COLUMNS[0]}, {', '.join(EVAL_COLUMNS)}")
+        return rows
+
+    def unit(self) -> str:
+        """What the run counts (``env_steps`` or ``batches``): the recipe's rule (env steps when
+        ``budget.env_steps`` is set, else batches), or, for a recipe without a budget, the
+        column its eval.csv/metrics.jsonl count."""
+        budget = self.recipe_data().get("budget")
+        if isinstance(budget, dict):
+            for unit in PROGRESS_COLUMNS:
+                if budget.get(unit) is not None:
+                    return unit
+        for row in self.evals()[:1] + self.metrics()[:1]:
+            for unit in PROGRESS_COLUMNS:
+                if unit in row:
+                    return unit
+        raise RunError(f"{self.path / 'recipe.yaml'}: no budget.env_steps or budget.batches, and "
+                       "eval.csv/metrics.jsonl count neither; restore the recipe's budget")
+
+
+def find_runs(path: Path) -> list[RunFiles]:
+    """``path`` itself if it is a run, else every run below it (e.g. all seeds)."""
+    if (path / "recipe.yaml").is_file():
+        if not (path / "meta.json").is_file():
+            raise RunError(f"{path} is not a run directory (no recipe.yaml/meta.json); "
+                           "pass a directory made by `difo train`, e.g. runs/<recipe>/<run>")
+        return [RunFiles(path)]
+    found = sorted(p.parent for p in path.glob("**/recipe.yaml") if (p.parent / "meta.json").is_file())
+    if not found:
+        raise RunError(f"{path}: no run directories found; pass a run made by `difo train` "
+                       "or a folder that contains runs")
+    return [RunFiles(p) for p in found]

@@ -1,0 +1,30 @@
+"""How numbers read, shared by the command line's tables and the plot summaries, so that a
+success rate (a percentage) or a return reads the same everywhere."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+
+def metric_text(value: float, percent: bool) -> str:
+    """A success rate as a percentage (``71.0%``), anything else as a return (``352.449``)."""
+    return f"{value:.1%}" if percent else f"{value:.3f}"
+
+
+def mean_std(values: Sequence[float] | np.ndarray, percent: bool) -> str:
+    """``mean ± std`` over seeds, NaN left out; ``–`` when no value is known."""
+    arr = np.asarray(values, dtype=float)
+    if np.isnan(arr).all():
+        return "–"
+    return f"{metric_text(float(np.nanmean(arr)), percent)} ± {metric_text(float(np.nanstd(arr)), percent)}"
+
+
+def success_or_return(success: float, return_mean: float, padded: bool = False) -> str:
+    """``success 71.0%`` where the task reports success (not NaN), else ``return 352.449``;
+    ``padded`` gives fixed widths for lines that update in place."""
+    if not math.isnan(success):
+        return f"success {success:{'5' if padded else ''}.1%}"
+    return f"return {return_mean:{'8' if padded else ''}.3f}"
