@@ -60,10 +60,15 @@ def plain_rl(recipe: recipes.Recipe, steps: int, device: str) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def difo(recipe: recipes.Recipe, steps: int, device: str, profile: bool) -> tuple[float, pstats.Stats | None]:
+def difo(recipe: recipes.Recipe, steps: int, device: str, profile: bool
+         ) -> tuple[float, float, pstats.Stats | None]:
+    """Env steps/s over the whole run, over its last 90% (after compilation and warm-up), and
+    the profile when asked."""
     task, demos = load_task_demos(recipe, Path("datasets"))
     seed_everything(0)
-    trainer = make_trainer(recipe, task, demos, 0, device)
+    reports: list[tuple[float, int]] = []
+    trainer = make_trainer(recipe, task, demos, 0, device,
+                           progress=lambda p: reports.append((time.perf_counter(), p.steps)))
     prof = cProfile.Profile() if profile else None
     start = time.perf_counter()
     if prof:
@@ -71,8 +76,16 @@ def difo(recipe: recipes.Recipe, steps: int, device: str, profile: bool) -> tupl
     trainer.learn()
     if prof:
         prof.disable()
-    elapsed = time.perf_counter() - start
-    return steps / elapsed, (pstats.Stats(prof) if prof else None)
+    end = time.perf_counter()
+    warm_t, warm_steps = next((t, n) for t, n in reports if n >= steps // 10)
+    stats = pstats.Stats(prof) if prof else None
+    return steps / (end - start), (steps - warm_steps) / (end - warm_t), stats
+
+
+def variant_overrides(variant: str) -> list[str]:
+    """``bf16`` → precision=bf16; ``bf16+compile`` also compiles the discriminator's networks."""
+    precision, *rest = variant.split("+")
+    return [f"precision={precision}", f"compile={'true' if rest == ['compile'] else 'false'}"]
 
 
 def load(path: Path, steps: int, round_size: int | None = None, extra: list[str] | None = None
@@ -101,7 +114,7 @@ def table(paths: list[Path], steps: int, round_size: int | None) -> None:
         recipe = load(path, steps, round_size)
         device = resolve_device(recipe.device)
         base = plain_rl(recipe, steps, device)
-        ours, _ = difo(recipe, steps, device, profile=False)
+        ours, _, _ = difo(recipe, steps, device, profile=False)
         print(f"| {recipe.task} | {recipe.rl.algo.upper()} | {base:.0f} | {ours:.0f} | {ours / base:.2f} "
               f"| {peak_rss_mb():.0f} |", flush=True)
 
@@ -112,8 +125,10 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=12_800)
     parser.add_argument("--threads", type=int, default=None)
     parser.add_argument("--rounds-of", type=int, default=None, help="PPO transitions per round")
-    parser.add_argument("--precision", nargs="+", default=["fp32"], choices=["fp32", "bf16"],
-                        help="DIFO measured once per precision, beside the same plain-RL run")
+    parser.add_argument("--precision", nargs="+", default=["fp32"],
+                        choices=["fp32", "bf16", "fp32+compile", "bf16+compile"],
+                        help="DIFO measured once per variant (precision, optionally with the "
+                             "discriminator compiled), beside the same plain-RL run")
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -127,12 +142,13 @@ def main() -> None:
     print(f"recipe {args.recipe[0]}, {args.steps} env steps, device {device}, "
           f"torch threads {torch.get_num_threads()}")
     print(f"plain {algo} (true reward): {base:8.1f} env steps/s")
-    for precision in args.precision:
-        ours, _ = difo(load(args.recipe[0], args.steps, args.rounds_of, [f"precision={precision}"]),
-                       args.steps, device, profile=False)
-        print(f"DIFO-{algo} ({precision})        : {ours:8.1f} env steps/s, ratio {ours / base:.2f}")
-    _, stats = difo(load(args.recipe[0], args.steps, args.rounds_of, [f"precision={args.precision[0]}"]),
-                    args.steps, device, profile=True)
+    for variant in args.precision:
+        ours, warm, _ = difo(load(args.recipe[0], args.steps, args.rounds_of, variant_overrides(variant)),
+                             args.steps, device, profile=False)
+        print(f"DIFO-{algo} ({variant:12s}): {ours:8.1f} env steps/s, ratio {ours / base:.2f}; "
+              f"after the first 10%: {warm:8.1f} env steps/s")
+    _, _, stats = difo(load(args.recipe[0], args.steps, args.rounds_of, variant_overrides(args.precision[0])),
+                       args.steps, device, profile=True)
     assert stats is not None
     total = stats.total_tt  # type: ignore[attr-defined]
     print(f"where DIFO's time goes ({args.precision[0]}, profiled run, {total:.1f} s):")
