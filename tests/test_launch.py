@@ -27,8 +27,11 @@ def workers_of(pid: int) -> dict[int, int]:
     found = {}
     children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
     for child in map(int, children):
-        for fd in Path(f"/proc/{child}/fd").iterdir():
-            target = os.readlink(fd) if fd.is_symlink() else ""
+        try:
+            targets = [os.readlink(fd) for fd in Path(f"/proc/{child}/fd").iterdir() if fd.is_symlink()]
+        except OSError:  # an fd closed, or the child ended, while we looked: look again next time
+            continue
+        for target in targets:
             if "/logs/s" in target and target.endswith(".log"):
                 found[int(Path(target).name[1:].split("-")[0])] = child
     return found
