@@ -86,7 +86,6 @@ class AdversarialTrainer(OnlineTrainer):
         )
         self.expert = ExpertSampler(ctx.demos, self.config.batch_size, ctx.seed, ctx.device)
         recorder = Recorder(ctx)
-        self.precision_name = ctx.precision
         source = reward_source(discriminator, make_vec_env(ctx.task, ctx.rl.n_envs, ctx.seed), ctx.rl,
                                self.reward, ctx.seed, ctx.device)
         super().__init__(ctx, recorder, source)
@@ -96,7 +95,7 @@ class AdversarialTrainer(OnlineTrainer):
     def precision(self) -> torch.autocast:
         """bf16 autocast for the discriminator's passes when the run asks for it (matmuls in
         bf16, parameters, optimiser state and reductions in fp32)."""
-        return torch.autocast(self.device_type, torch.bfloat16, enabled=self.precision_name == "bf16")
+        return torch.autocast(self.device_type, torch.bfloat16, enabled=self.ctx.precision == "bf16")
 
     def reward(self, obs: torch.Tensor, next_obs: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
         self.discriminator.eval()
