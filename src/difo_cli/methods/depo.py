@@ -82,6 +82,7 @@ from difo_cli.methods.context import TrainContext
 from difo_cli.methods.gaifo import GaifoConfig, GaifoDiscriminator
 from difo_cli.methods.reward_sources import ReplayRelabelling
 from difo_cli.rl.agents import AgentClasses, SACConfig, derived_seed
+from difo_cli.rl.relabel import uniform_indices
 
 PLANNER_STREAM = 17  # derived_seed(seed, PLANNER_STREAM): the planner's expert batches
 IDM_STREAM = 18  # derived_seed(seed, IDM_STREAM): the IDM's replay rows
@@ -318,9 +319,8 @@ class DePOTrainer(AdversarialTrainer):
     def sample_agent_actions(self, n: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Uniform (s, a, s') rows of the agent's replay buffer, from this trainer's generator."""
         b = self.buffer
-        upper = b.buffer_size if b.full else b.pos
-        rows = torch.randint(upper, (n,), generator=self.idm_generator).numpy()
-        envs = torch.randint(b.n_envs, (n,), generator=self.idm_generator).numpy()
+        rows, envs = uniform_indices(
+            b, n, lambda high, k: torch.randint(high, (k,), generator=self.idm_generator).numpy())
         return (b.to_torch(b.observations[rows, envs]), b.to_torch(b.actions[rows, envs]),
                 b.to_torch(b.next_observations[rows, envs]))
 

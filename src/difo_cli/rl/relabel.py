@@ -21,6 +21,21 @@ import torch
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 
+IndexDraw = Callable[[int, int], np.ndarray]
+"""randint(high, n) → n integers in [0, high): the RNG a caller's draws come from."""
+
+
+def numpy_randint(high: int, n: int) -> np.ndarray:
+    return np.random.randint(0, high, size=n)
+
+
+def uniform_indices(buffer: ReplayBuffer, n: int, randint: IndexDraw = numpy_randint,
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """(row, env) indices of ``n`` uniform draws over a buffer's stored transitions."""
+    upper = buffer.buffer_size if buffer.full else buffer.pos
+    return randint(upper, n), randint(buffer.n_envs, n)
+
+
 RewardFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
 """r(s, s', terminal): (B, *S), (B, *S), (B,) float (1 where s' ends its episode by
 termination, not by a time limit) → (B,)."""
@@ -77,9 +92,7 @@ class RelabelingReplayBuffer(ReplayBuffer):
 
     def sample_obs_pairs(self, batch_size: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Uniform (s, s', terminal) from all stored agent transitions, without rewards."""
-        upper = self.buffer_size if self.full else self.pos
-        inds = np.random.randint(0, upper, size=batch_size)
-        env_inds = np.random.randint(0, self.n_envs, size=batch_size)
+        inds, env_inds = uniform_indices(self, batch_size)
         obs = self.observations[inds, env_inds]
         next_obs = self.next_observations[inds, env_inds]
         terminals = self.dones[inds, env_inds] * (1 - self.timeouts[inds, env_inds])
