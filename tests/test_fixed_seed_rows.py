@@ -2,9 +2,10 @@
 PPO for the discriminator methods, their own loop for BC and BCO) writes the same metrics and
 eval rows as the golden file recorded before the harness refactor (timing columns aside).
 
-Floating-point results repeat bit for bit only on the same CPU kernels, so the golden file
-records the torch build and CPU capability it was made with and the test compares only there.
-To re-record after a change that is *meant* to alter results:
+Floating-point results repeat bit for bit only on the same CPU kernels, so there is one golden
+file per torch build and CPU capability (``golden/fixed_seed_rows/torch-<version>-<cpu>.json``)
+and the test compares against this machine's. To re-record after a change that is *meant* to
+alter results, or to add a platform (from a revision whose rows match a recorded platform):
 ``DIFO_WRITE_GOLDEN=1 pytest tests/test_fixed_seed_rows.py`` (and say why in the commit).
 """
 
@@ -23,7 +24,7 @@ from difo_cli.methods.registry import METHODS
 from difo_cli.workflows.training import train
 
 ROOT = Path(__file__).resolve().parents[1]
-GOLDEN = Path(__file__).parent / "golden" / "fixed_seed_rows.json"
+GOLDEN_DIR = Path(__file__).parent / "golden" / "fixed_seed_rows"
 TIMING = {"wall_s", "train/steps_per_s"}
 PPO = ("rl={algo: ppo, n_envs: 4, n_steps: 16, batch_size: 32, n_epochs: 2, "
        "net_arch: [32, 32], disc_buffer_size: 1000}")
@@ -37,6 +38,11 @@ def platform() -> dict[str, str]:
     return {"torch": torch.__version__, "cpu": torch.backends.cpu.get_cpu_capability()}
 
 
+def golden_path() -> Path:
+    p = platform()
+    return GOLDEN_DIR / f"torch-{p['torch']}-{p['cpu']}.json"
+
+
 def rows_of(name: str, algo: str, datasets_root: Path, runs_root: Path) -> dict[str, Any]:
     overrides = ["torch_threads=1", "precision=fp32", *([PPO] if algo == "ppo" else [])]
     recipe = recipes.load(ROOT / "recipes" / "smoke" / f"sine-{name}.yaml", overrides)
@@ -47,25 +53,30 @@ def rows_of(name: str, algo: str, datasets_root: Path, runs_root: Path) -> dict[
 
 
 def read_golden() -> dict[str, Any]:
-    return json.loads(GOLDEN.read_text()) if GOLDEN.exists() else {"platform": platform(), "runs": {}}
+    path = golden_path()
+    return json.loads(path.read_text()) if path.exists() else {"platform": platform(), "runs": {}}
 
 
 @pytest.mark.parametrize(("name", "algo"), CASES)
 def test_fixed_seed_rows_match_the_golden_file(name: str, algo: str, datasets_root: Path,
                                               tmp_path: Path) -> None:
     key = f"{name}-{algo}"
+    writing = os.environ.get("DIFO_WRITE_GOLDEN") == "1"
+    if not writing and not golden_path().exists():
+        recorded = sorted(p.stem for p in GOLDEN_DIR.glob("*.json"))
+        pytest.skip(f"no golden rows for {golden_path().stem}; recorded: {', '.join(recorded)}")
     got = rows_of(name, algo, datasets_root, tmp_path)
-    if os.environ.get("DIFO_WRITE_GOLDEN") == "1":
-        golden = read_golden()
-        golden["platform"] = platform()
-        golden["runs"][key] = got
-        GOLDEN.parent.mkdir(exist_ok=True)
-        GOLDEN.write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
-        return
     golden = read_golden()
-    if golden["platform"] != platform():
-        pytest.skip(f"golden rows were recorded on {golden['platform']}, this is {platform()}")
-    assert key in golden["runs"], f"no golden rows for {key}: record them (see the module docstring)"
+    if writing:
+        golden["runs"][key] = got
+        GOLDEN_DIR.mkdir(parents=True, exist_ok=True)
+        golden_path().write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
+        return
+    assert golden["platform"] == platform(), f"{golden_path()} holds another platform's rows"
+    if key not in golden["runs"]:
+        elsewhere = [p.stem for p in GOLDEN_DIR.glob("*.json") if key in json.loads(p.read_text())["runs"]]
+        assert elsewhere, f"no golden rows for {key}: record them (see the module docstring)"
+        pytest.skip(f"{key}'s golden rows were recorded on {', '.join(elsewhere)} only")
     want = golden["runs"][key]
     assert len(got["metrics"]) == len(want["metrics"]) and len(got["eval"]) == len(want["eval"])
     pairs = zip(got["metrics"] + got["eval"], want["metrics"] + want["eval"], strict=True)
