@@ -7,11 +7,12 @@ import pytest
 from conftest import ROOT, SMOKE, run_episode
 
 from difo_cli import data, recipes
-from difo_cli.envs.collect import collect
+from difo_cli.envs.collect import TRAINED_EXPERTS, collect
 from difo_cli.envs.experts.pointmaze import PointMazeExpert, shortest_path_successors
 from difo_cli.envs.registry import TASKS, get_task, make_env
 from difo_cli.envs.sine import MAX_STEP, SineEnv, expert_curve
 from difo_cli.errors import TaskError
+from difo_cli.versions import package_versions
 from difo_cli.workflows.training import train
 
 
@@ -97,6 +98,10 @@ def test_one_difo_round_per_task(task: str, tmp_path: Path) -> None:
 # Task, how many of its demos to collect again (None: all, re-measuring the success rate too;
 # AntMaze's 200 × 700 steps take minutes, so only its first demos are checked) and the expert's
 # measured success it must keep (AntMaze's misses the 0.9: see docs/benchmarks.md).
+# A learned expert (Walker's, AntMaze's) repeats its demos step for step only on the CPU kernels
+# it was collected with: elsewhere its network's last bits differ from the first steps and
+# MuJoCo amplifies them (Walker: 1e-5 by step 8, 0.1 by step 132 on AVX2 against AVX-512), so
+# there the recollection must match what the expert achieves, not its floats.
 SHIPPED = [("fetchpush", None, 0.9), ("microwave", None, 0.9), ("door", None, 0.9),
            ("walker", None, None), ("antmaze", 3, 0.6)]
 
@@ -128,6 +133,15 @@ def test_shipped_demos_match_their_metadata_and_recollect(
         assert traj.success and not traj.terminal
     n = recollect or len(demos.trajectories)
     again = collect(spec, n, int(meta["seed"]), "pytest", ROOT / "datasets")
+    recorded_cpu = meta["versions"].get("cpu")
+    same_floats = spec.expert not in TRAINED_EXPERTS or recorded_cpu == package_versions()["cpu"]
+    if not same_floats:
+        fresh_meta = again.demos.metadata
+        if spec.metric == "success":  # ≥ 50 episodes re-measured: 3 standard errors at the shipped rate
+            assert fresh_meta["measured_success"] == pytest.approx(meta["measured_success"], abs=0.2)
+        else:
+            assert fresh_meta["measured_return"] == pytest.approx(meta["measured_return"], rel=0.05)
+        return
     if recollect is None:
         assert again.n_attempted == meta["n_attempted"]
         assert again.demos.metadata["measured_success"] == meta["measured_success"]

@@ -1,4 +1,6 @@
-"""Package versions and the git revision, recorded with every dataset and run."""
+"""Package versions, the CPU's kernel class and the git revision, recorded with every dataset
+and run: floating-point results repeat bit for bit only within one torch build and one CPU
+capability (AVX2, AVX512, ...)."""
 
 from __future__ import annotations
 
@@ -6,6 +8,8 @@ import platform
 import subprocess
 from importlib import metadata
 from pathlib import Path
+
+import torch
 
 _PACKAGES = ("difo-cli", "torch", "numpy", "stable-baselines3", "gymnasium", "gymnasium-robotics",
              "mujoco", "minari", "pydantic")
@@ -18,6 +22,7 @@ def package_versions() -> dict[str, str]:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             out[name] = "not installed"
+    out["cpu"] = torch.backends.cpu.get_cpu_capability()
     return out
 
 
