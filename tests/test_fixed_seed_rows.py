@@ -17,10 +17,10 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import torch
 
 from difo_cli import recipes
 from difo_cli.methods.registry import METHODS
+from difo_cli.versions import package_versions
 from difo_cli.workflows.training import train
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,7 +35,9 @@ CASES = [(name, algo) for name in ADVERSARIAL for algo in ("sac", "ppo")] + [
 
 
 def platform() -> dict[str, str]:
-    return {"torch": torch.__version__, "cpu": torch.backends.cpu.get_cpu_capability()}
+    """The part of the recorded versions that decides the floats: torch build and CPU kernels."""
+    versions = package_versions()
+    return {key: versions[key] for key in ("torch", "cpu")}
 
 
 def golden_path() -> Path:
