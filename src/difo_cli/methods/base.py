@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
-from typing import Annotated, ClassVar, NamedTuple, Protocol, runtime_checkable
+from typing import Annotated, ClassVar, Literal, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 import torch
@@ -60,6 +61,11 @@ class AdversarialConfig(MethodSettings):
     n_disc_updates_per_round: Annotated[int, Field(ge=0)] = 8
     max_grad_norm: Annotated[float, Field(gt=0)] | None = Field(
         default=None, description="Clip the discriminator's gradient norm (none by default)."
+    )
+    state_normalizer: Literal["expert-range", "authors-minmax"] = Field(
+        default="expert-range", description="Vector states' map into the networks: the frozen "
+        "expert range (``StateNormalizer``), or the authors' MinMaxNorm, which widens from [0, 1] "
+        "with every discriminator batch (``WideningMinMaxNormalizer``)."
     )
 
 
@@ -200,6 +206,31 @@ class StateNormalizer(nn.Module):
         return z * self.half_range + self.center
 
 
+class WideningMinMaxNormalizer(StateNormalizer):
+    """The authors' MinMaxNorm (official notes §1.3): each feature's range starts at [0, 1] and,
+    in train mode, widens to every batch it normalises (the discriminator's expert and agent rows,
+    s and s'); in eval mode (reward time) it is frozen, and nothing is clamped.
+
+    Every range is at least 1 wide in raw units, so a feature that barely moves in the demos is
+    not magnified; the price is a map, and so a reward, that drifts with the agent's history.
+    The range is kept as ``center`` ± ``half_range``, so its state dict is a StateNormalizer's.
+    """
+
+    def __init__(self, obs_shape: tuple[int, ...]) -> None:
+        super().__init__(obs_shape, bound=math.inf)
+        self.center.fill_(0.5)
+        self.half_range.fill_(0.5)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.training:
+            with torch.no_grad():
+                lo = torch.minimum(self.center - self.half_range, x.detach().float().amin(dim=0))
+                hi = torch.maximum(self.center + self.half_range, x.detach().float().amax(dim=0))
+                self.center.copy_((hi + lo) / 2)
+                self.half_range.copy_((hi - lo) / 2)
+        return super().forward(x)
+
+
 class PixelNormalizer(nn.Module):
     """uint8 pixels [0, 255] → [−1, 1], the range the noise schedule assumes; the same for every
     task (an expert range per pixel would blow up pixels the expert never changes)."""
@@ -211,9 +242,15 @@ class PixelNormalizer(nn.Module):
 Normalizer = StateNormalizer | PixelNormalizer
 
 
-def make_normalizer(obs: ObsSpace, pairs: ObsPairs | None) -> Normalizer:
-    """The expert-range map for vector states (from ``pairs``; unset, to load weights into,
-    when None), the fixed pixel map for images."""
+def make_normalizer(obs: ObsSpace, pairs: ObsPairs | None,
+                    kind: Literal["expert-range", "authors-minmax"] = "expert-range") -> Normalizer:
+    """The fixed pixel map for images; for vector states the expert-range map (from ``pairs``;
+    unset, to load weights into, when None) or the authors' widening min-max map."""
     if obs.is_pixels:
+        if kind != "expert-range":
+            raise ValueError(f"method.state_normalizer {kind!r} is for vector states; pixel tasks "
+                             "always map [0, 255] to [-1, 1] (remove the key)")
         return PixelNormalizer()
+    if kind == "authors-minmax":
+        return WideningMinMaxNormalizer(obs.shape)
     return StateNormalizer(obs.shape) if pairs is None else StateNormalizer.from_pairs(pairs)

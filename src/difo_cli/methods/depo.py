@@ -107,6 +107,10 @@ class DePOConfig(AdversarialConfig):
     idm_hidden: list[Annotated[int, Field(gt=0)]] | None = Field(
         default=None, description="The inverse dynamics model's hidden layers (default: rl.net_arch)."
     )
+    state_normalizer: Literal["expert-range"] = Field(
+        default="expert-range", description="Only the frozen expert-range map: the planner and the "
+        "inverse dynamics model work in it, and a widening map would move the policy's inputs."
+    )
 
     def gaifo(self) -> GaifoConfig:
         """The discriminator's settings, as GAIfO takes them."""

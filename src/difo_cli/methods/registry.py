@@ -62,7 +62,7 @@ class MethodInfo:
         if self.trainer_cls is not None:
             return self.trainer_cls(config, ctx)
         obs = ctx.task.obs_space
-        normalizer = make_normalizer(obs, ctx.demos.obs_pairs())
+        normalizer = make_normalizer(obs, ctx.demos.obs_pairs(), config.state_normalizer)
         return AdversarialTrainer(config, ctx, self.build(config, obs, normalizer))
 
     def build(self, config: Any, obs: ObsSpace, normalizer: Normalizer) -> Discriminator:
