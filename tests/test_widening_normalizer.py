@@ -80,11 +80,13 @@ def test_a_run_with_the_authors_map_checkpoints_and_reloads_its_widened_range(
     assert ((lo <= start + 1e-5) & (start <= hi + 1e-5)).all()
 
 
-def test_depo_and_pixel_tasks_refuse_the_widening_map_in_the_recipe() -> None:
+def test_depo_and_pixel_tasks_refuse_the_widening_map_before_any_run_is_made(tmp_path: Path) -> None:
     smoke = ROOT / "recipes" / "smoke"
     with pytest.raises(RecipeError, match=r"sine-depo.yaml .*: key 'method.state_normalizer': "
                                           r"Input should be 'expert-range'"):
         recipes.load(smoke / "sine-depo.yaml", ["method.state_normalizer=authors-minmax"])
-    with pytest.raises(RecipeError, match=r"drawer-difo.yaml .*: key 'method.state_normalizer': "
+    drawer = recipes.load(smoke / "drawer-difo.yaml", ["method.state_normalizer=authors-minmax"])
+    with pytest.raises(RecipeError, match=r"recipe smoke-drawer-difo: key 'method.state_normalizer': "
                                           r"'authors-minmax' maps vector states, and task drawer"):
-        recipes.load(smoke / "drawer-difo.yaml", ["method.state_normalizer=authors-minmax"])
+        train(drawer, 0, tmp_path / "runs", ROOT / "datasets", "pytest")
+    assert not (tmp_path / "runs").exists()

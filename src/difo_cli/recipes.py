@@ -15,9 +15,7 @@ from typing import Annotated, Any, Literal, get_args
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from difo_cli.envs.registry import get_task
 from difo_cli.errors import RecipeError, clip, shorten
-from difo_cli.methods.base import AdversarialConfig
 from difo_cli.methods.registry import MethodConfig
 from difo_cli.rl.agents import RLConfig
 
@@ -202,7 +200,7 @@ def _describe(err: ValidationError, source: str) -> str:
 
 
 def _check_method_fits(recipe: Recipe, source: str) -> None:
-    """The budget unit, RL block and observations the recipe's method trains with."""
+    """The budget unit and RL block the recipe's method trains with."""
     method = recipe.method
     unit, other = method.budget_unit, "batches" if method.budget_unit == "env_steps" else "env_steps"
     if getattr(recipe.budget, unit) is None:
@@ -216,11 +214,6 @@ def _check_method_fits(recipe: Recipe, source: str) -> None:
         raise RecipeError(f"{source}: key 'rl.algo': method {method.name} trains with "
                           f"{' or '.join(method.rl_algos)}, not {recipe.rl.algo}; set rl.algo: "
                           f"{method.rl_algos[0]}")
-    kind = method.state_normalizer if isinstance(method, AdversarialConfig) else "expert-range"
-    if kind != "expert-range" and get_task(recipe.task).pixels:
-        raise RecipeError(f"{source}: key 'method.state_normalizer': {kind!r} maps vector states, and "
-                          f"task {recipe.task} has pixel observations (always mapped from [0, 255] to "
-                          "[-1, 1]); remove the key")
 
 
 def validate(raw: Any, source: str) -> Recipe:

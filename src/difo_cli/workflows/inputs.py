@@ -9,7 +9,8 @@ from pathlib import Path
 from difo_cli import data
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec, get_task
-from difo_cli.errors import DataError, clip
+from difo_cli.errors import DataError, RecipeError, clip
+from difo_cli.methods.base import AdversarialConfig
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 
@@ -24,6 +25,7 @@ def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, Demo
     """The recipe's task and demos, checked against each other; state-only unless the
     method is one that may read expert actions."""
     task = task_of(recipe)
+    check_method_fits_task(recipe, task)
     demos = data.load_demos(recipe.demos.dataset, datasets_root, task.flatten,
                             hint=task.collect_command)
     if not recipe.demos.allow_other_task:
@@ -35,6 +37,16 @@ def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, Demo
         raise DataError(f"{recipe.demos.dataset}: {recipe.method.name} reads the expert's actions and "
                         "these demos have none; give it demos with actions (difo collect records them)")
     return task, demos
+
+
+def check_method_fits_task(recipe: Recipe, task: TaskSpec) -> None:
+    """Method settings that only vector states take (recipes cannot see the task registry)."""
+    if not isinstance(recipe.method, AdversarialConfig) or recipe.method.state_normalizer == "expert-range":
+        return
+    if task.pixels:
+        raise RecipeError(f"recipe {recipe.name}: key 'method.state_normalizer': "
+                          f"{recipe.method.state_normalizer!r} maps vector states, and task {task.name} "
+                          "has pixel observations (always mapped from [0, 255] to [-1, 1]); remove the key")
 
 
 def env_family(env_id: str) -> str:
