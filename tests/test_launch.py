@@ -89,10 +89,13 @@ def test_killed_run_resumes_to_its_budget_without_duplicate_rows(case: str, tmp_
     cmd = difo("train", str(SMOKE / f"{name}.yaml"), "--runs", str(runs),
                *[a for o in overrides for a in ("--set", o)])
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not list(runs.glob("*/*/checkpoints/resume/state.json")):
+    deadline = time.monotonic() + 300  # generous: a loaded 2-core machine took over 120 s here
+    while (time.monotonic() < deadline and proc.poll() is None
+           and not list(runs.glob("*/*/checkpoints/resume/state.json"))):
         time.sleep(0.05)
-    (run_path,) = [p.parents[2] for p in runs.glob("*/*/checkpoints/resume/state.json")]
+    found = [p.parents[2] for p in runs.glob("*/*/checkpoints/resume/state.json")]
+    assert len(found) == 1, f"{len(found)} resume points (training exit code {proc.poll()})"
+    (run_path,) = found
     run = RunDir(run_path)
     while time.monotonic() < deadline and run.metrics()[-1][unit] < kill_past:
         time.sleep(0.02)  # past the resume point, so there are rows to roll back
