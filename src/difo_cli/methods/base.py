@@ -15,6 +15,9 @@ from torch import nn
 from difo_cli.data import ObsPairs, ObsSpace
 from difo_cli.diffusion.unet2d import ConvEncoder
 
+StateNormalizerKind = Literal["expert-range", "authors-minmax"]
+"""How vector states are mapped into the discriminator: see ``make_normalizer``."""
+
 Stats = dict[str, torch.Tensor]
 """Scalar training statistics as detached 0-d tensors: the trainer sums them on the device and
 reads them once per log interval, so a gradient step never waits for the device."""
@@ -62,7 +65,7 @@ class AdversarialConfig(MethodSettings):
     max_grad_norm: Annotated[float, Field(gt=0)] | None = Field(
         default=None, description="Clip the discriminator's gradient norm (none by default)."
     )
-    state_normalizer: Literal["expert-range", "authors-minmax"] = Field(
+    state_normalizer: StateNormalizerKind = Field(
         default="expert-range", description="Vector states' map into the networks: the frozen "
         "expert range (``StateNormalizer``), or the authors' MinMaxNorm, which widens from [0, 1] "
         "with every discriminator batch (``WideningMinMaxNormalizer``)."
@@ -224,8 +227,8 @@ class WideningMinMaxNormalizer(StateNormalizer):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if self.training:
             with torch.no_grad():
-                lo = torch.minimum(self.center - self.half_range, x.detach().float().amin(dim=0))
-                hi = torch.maximum(self.center + self.half_range, x.detach().float().amax(dim=0))
+                lo = torch.minimum(self.center - self.half_range, x.float().amin(dim=0))
+                hi = torch.maximum(self.center + self.half_range, x.float().amax(dim=0))
                 self.center.copy_((hi + lo) / 2)
                 self.half_range.copy_((hi - lo) / 2)
         return super().forward(x)
@@ -242,8 +245,13 @@ class PixelNormalizer(nn.Module):
 Normalizer = StateNormalizer | PixelNormalizer
 
 
+def state_normalizer_of(config: object) -> StateNormalizerKind:
+    """A method config's vector-state map; methods without a discriminator use the default."""
+    return config.state_normalizer if isinstance(config, AdversarialConfig) else "expert-range"
+
+
 def make_normalizer(obs: ObsSpace, pairs: ObsPairs | None,
-                    kind: Literal["expert-range", "authors-minmax"] = "expert-range") -> Normalizer:
+                    kind: StateNormalizerKind = "expert-range") -> Normalizer:
     """The fixed pixel map for images; for vector states the expert-range map (from ``pairs``;
     unset, to load weights into, when None) or the authors' widening min-max map."""
     if obs.is_pixels:

@@ -11,7 +11,7 @@ from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec, get_task
 from difo_cli.errors import RunError, clip
 from difo_cli.files import atomic_save_npz
-from difo_cli.methods.base import AdversarialConfig, Discriminator, NextStateSampler, make_normalizer
+from difo_cli.methods.base import Discriminator, NextStateSampler, make_normalizer, state_normalizer_of
 from difo_cli.methods.registry import METHODS
 from difo_cli.runs import RunDir, load_tensors, resolve_device, seed_everything
 from difo_cli.workflows.inputs import load_task_demos
@@ -66,8 +66,7 @@ def load_discriminator(
     task, demos = load_task_demos(recipe, datasets_root)
     config = recipe.method.model_copy(update=overrides or {})
     device = resolve_device(recipe.device)
-    kind = config.state_normalizer if isinstance(config, AdversarialConfig) else "expert-range"
-    normalizer = make_normalizer(task.obs_space, None, kind)
+    normalizer = make_normalizer(task.obs_space, None, state_normalizer_of(config))
     model = METHODS[recipe.method.name].build(config, task.obs_space, normalizer)
     state = load_tensors(weights, device)
     try:

@@ -10,7 +10,7 @@ from difo_cli import data
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec, get_task
 from difo_cli.errors import DataError, RecipeError, clip
-from difo_cli.methods.base import AdversarialConfig
+from difo_cli.methods.base import state_normalizer_of
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 
@@ -41,11 +41,10 @@ def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, Demo
 
 def check_method_fits_task(recipe: Recipe, task: TaskSpec) -> None:
     """Method settings that only vector states take (recipes cannot see the task registry)."""
-    if not isinstance(recipe.method, AdversarialConfig) or recipe.method.state_normalizer == "expert-range":
-        return
-    if task.pixels:
+    kind = state_normalizer_of(recipe.method)
+    if task.pixels and kind != "expert-range":
         raise RecipeError(f"recipe {recipe.name}: key 'method.state_normalizer': "
-                          f"{recipe.method.state_normalizer!r} maps vector states, and task {task.name} "
+                          f"{kind!r} maps vector states, and task {task.name} "
                           "has pixel observations (always mapped from [0, 255] to [-1, 1]); remove the key")
 
 
