@@ -3,7 +3,8 @@ PPO for the discriminator methods, their own loop for BC and BCO) writes the sam
 eval rows as the golden file recorded before the harness refactor (timing columns aside).
 
 Floating-point results repeat bit for bit only on the same CPU kernels, so there is one golden
-file per torch build and CPU capability (``golden/fixed_seed_rows/torch-<version>-<cpu>.json``)
+file per torch build, CPU capability and CPU vendor
+(``golden/fixed_seed_rows/torch-<version>-<cpu>-<vendor>.json``)
 and the test compares against this machine's. To re-record after a change that is *meant* to
 alter results, or to add a platform (from a revision whose rows match a recorded platform):
 ``DIFO_WRITE_GOLDEN=1 pytest tests/test_fixed_seed_rows.py`` (and say why in the commit).
@@ -34,15 +35,23 @@ CASES = [(name, algo) for name in ADVERSARIAL for algo in ("sac", "ppo")] + [
 ]
 
 
+def cpu_vendor() -> str:
+    """AMD's and Intel's AVX-512 kernels round differently under the same torch capability."""
+    cpuinfo = Path("/proc/cpuinfo")
+    lines = cpuinfo.read_text().splitlines() if cpuinfo.exists() else []
+    vendors = [line.split(":", 1)[1].strip() for line in lines if line.startswith("vendor_id")]
+    return vendors[0] if vendors else "unknown"
+
+
 def platform() -> dict[str, str]:
-    """The part of the recorded versions that decides the floats: torch build and CPU kernels."""
+    """What decides the floats: torch build, CPU kernels and CPU vendor."""
     versions = package_versions()
-    return {key: versions[key] for key in ("torch", "cpu")}
+    return {"torch": versions["torch"], "cpu": versions["cpu"], "vendor": cpu_vendor()}
 
 
 def golden_path() -> Path:
     p = platform()
-    return GOLDEN_DIR / f"torch-{p['torch']}-{p['cpu']}.json"
+    return GOLDEN_DIR / f"torch-{p['torch']}-{p['cpu']}-{p['vendor']}.json"
 
 
 def rows_of(name: str, algo: str, datasets_root: Path, runs_root: Path) -> dict[str, Any]:
