@@ -35,7 +35,8 @@ def test_collect_train_eval_end_to_end(tmp_path: Path) -> None:
     (run_path,) = (tmp_path / "runs" / "smoke-pointmaze-difo").iterdir()
     assert run_path.name.startswith("pointmaze__difo__s0__")
     meta = json.loads((run_path / "meta.json").read_text())
-    assert meta["status"] == "finished" and meta["seed"] == 0 and {"torch", "cpu"} <= set(meta["versions"])
+    assert meta["status"] == "finished" and meta["seed"] == 0
+    assert {"torch", "cpu", "cpu_vendor"} <= set(meta["versions"])
     assert meta["demos"]["n_trajectories"] == 2
     assert "seeds:\n- 0" in (run_path / "recipe.yaml").read_text()
     evals = RunDir(run_path).evals()

@@ -35,18 +35,10 @@ CASES = [(name, algo) for name in ADVERSARIAL for algo in ("sac", "ppo")] + [
 ]
 
 
-def cpu_vendor() -> str:
-    """AMD's and Intel's AVX-512 kernels round differently under the same torch capability."""
-    cpuinfo = Path("/proc/cpuinfo")
-    lines = cpuinfo.read_text().splitlines() if cpuinfo.exists() else []
-    vendors = [line.split(":", 1)[1].strip() for line in lines if line.startswith("vendor_id")]
-    return vendors[0] if vendors else "unknown"
-
-
 def platform() -> dict[str, str]:
     """What decides the floats: torch build, CPU kernels and CPU vendor."""
     versions = package_versions()
-    return {"torch": versions["torch"], "cpu": versions["cpu"], "vendor": cpu_vendor()}
+    return {"torch": versions["torch"], "cpu": versions["cpu"], "vendor": versions["cpu_vendor"]}
 
 
 def golden_path() -> Path:

@@ -1,6 +1,6 @@
-"""Package versions, the CPU's kernel class and the git revision, recorded with every dataset
-and run: floating-point results repeat bit for bit only within one torch build and one CPU
-capability (AVX2, AVX512, ...)."""
+"""Package versions, the CPU's kernel class and vendor, and the git revision, recorded with every
+dataset and run: floating-point results repeat bit for bit only within one torch build, one CPU
+capability (AVX2, AVX512, ...) and one CPU vendor."""
 
 from __future__ import annotations
 
@@ -23,7 +23,16 @@ def package_versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             out[name] = "not installed"
     out["cpu"] = torch.backends.cpu.get_cpu_capability()
+    out["cpu_vendor"] = cpu_vendor()
     return out
+
+
+def cpu_vendor() -> str:
+    """AMD's and Intel's AVX-512 kernels round differently under the same torch capability."""
+    cpuinfo = Path("/proc/cpuinfo")
+    lines = cpuinfo.read_text().splitlines() if cpuinfo.exists() else []
+    vendors = [line.split(":", 1)[1].strip() for line in lines if line.startswith("vendor_id")]
+    return vendors[0] if vendors else "unknown"
 
 
 def git_revision(where: Path | None = None) -> str | None:
