@@ -18,7 +18,7 @@ import torch
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
-def pytest_configure(config: pytest.Config) -> None:
+def pytest_configure() -> None:
     """Under pytest-xdist each worker takes its share of the cores: two workers with two torch
     threads each on a 2-core machine would fight over them."""
     workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
