@@ -116,11 +116,23 @@ def test_normalizer_floors_still_features_and_clamps_far_values() -> None:
     # Feature 0 spans [0, 2] (half-range 1), feature 1 [0, 4] (2), feature 2 barely moves (1e-5).
     obs = np.array([[0.0, 0.0, 3.0], [2.0, 4.0, 3.00002]], np.float32)
     norm = StateNormalizer.from_pairs(ObsPairs(obs, obs, np.zeros(2, bool)))
-    # The still feature's half-range is 0.1 × the median half-range (1), not 1e-5.
-    torch.testing.assert_close(norm.half_range[2], torch.tensor(0.1))
-    out = norm(torch.tensor([[1.0, 2.0, 3.05], [100.0, -100.0, 1000.0]]))
+    # The still feature's half-range is 0.1 × the moving features' median half-range (1.5).
+    torch.testing.assert_close(norm.half_range[2], torch.tensor(0.15))
+    out = norm(torch.tensor([[1.0, 2.0, 3.075], [100.0, -100.0, 1000.0]]))
     torch.testing.assert_close(out[0], torch.tensor([0.0, 0.0, 0.4999]), atol=1e-3, rtol=0)
     torch.testing.assert_close(out[1], torch.tensor([5.0, -5.0, 5.0]))  # clamped to ±5
+
+
+def test_normalizer_floor_comes_from_the_moving_features_when_most_are_still() -> None:
+    # Microwave's case (issue 29): most features barely move, so the median of all half-ranges
+    # is a still feature's; the floor must come from the two that move (half-ranges 1 and 3).
+    still = np.full(5, 7.0, np.float32)
+    obs = np.stack([np.r_[0.0, 0.0, still], np.r_[2.0, 6.0, still + 1e-5]]).astype(np.float32)
+    norm = StateNormalizer.from_pairs(ObsPairs(obs, obs, np.zeros(2, bool)))
+    torch.testing.assert_close(norm.half_range[:2], torch.tensor([1.0, 3.0]))
+    torch.testing.assert_close(norm.half_range[2:], torch.full((5,), 0.2))
+    # A 3 mm knock of a still feature is a small step, not the clamp.
+    assert norm(torch.as_tensor(obs[1:] + 0.003)).abs()[0, 2:].max() < 0.1
 
 
 def test_difo_uncond_denoises_the_joint_transition_without_a_state_condition() -> None:

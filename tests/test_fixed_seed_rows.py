@@ -8,6 +8,12 @@ file per torch build, CPU capability and CPU vendor
 and the test compares against this machine's. To re-record after a change that is *meant* to
 alter results, or to add a platform (from a revision whose rows match a recorded platform):
 ``DIFO_WRITE_GOLDEN=1 pytest tests/test_fixed_seed_rows.py`` (and say why in the commit).
+
+A change meant to alter some keys only, on platforms other than the one it was made on, leaves
+the rest comparable: those files name the keys per case under ``unrecorded_keys`` (their
+values are gone from the file), and the test compares every other key. Issue 29 changed
+``train/learned_reward_mean`` where rewards are fixed at collection (PPO, DIFO-NA) from the
+last env step's to the rollout's mean and added ``train/learned_reward_first_steps_share``.
 """
 
 from __future__ import annotations
@@ -57,7 +63,9 @@ def rows_of(name: str, algo: str, datasets_root: Path, runs_root: Path) -> dict[
 
 def read_golden() -> dict[str, Any]:
     path = golden_path()
-    return json.loads(path.read_text()) if path.exists() else {"platform": platform(), "runs": {}}
+    if not path.exists():
+        return {"platform": platform(), "runs": {}, "unrecorded_keys": {}}
+    return json.loads(path.read_text())
 
 
 @pytest.mark.parametrize(("name", "algo"), CASES)
@@ -72,6 +80,7 @@ def test_fixed_seed_rows_match_the_golden_file(name: str, algo: str, datasets_ro
     golden = read_golden()
     if writing:
         golden["runs"][key] = got
+        golden.setdefault("unrecorded_keys", {}).pop(key, None)
         GOLDEN_DIR.mkdir(parents=True, exist_ok=True)
         golden_path().write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
         return
@@ -81,6 +90,9 @@ def test_fixed_seed_rows_match_the_golden_file(name: str, algo: str, datasets_ro
         assert elsewhere, f"no golden rows for {key}: record them (see the module docstring)"
         pytest.skip(f"{key}'s golden rows were recorded on {', '.join(elsewhere)} only")
     want = golden["runs"][key]
+    unrecorded = set(golden.get("unrecorded_keys", {}).get(key, []))
+    got = {part: [{k: v for k, v in row.items() if k not in unrecorded} for row in rows]
+           for part, rows in got.items()}
     assert len(got["metrics"]) == len(want["metrics"]) and len(got["eval"]) == len(want["eval"])
     pairs = zip(got["metrics"] + got["eval"], want["metrics"] + want["eval"], strict=True)
     for i, (g, w) in enumerate(pairs):

@@ -18,6 +18,7 @@ from conftest import ROOT
 from difo_cli.envs.rollout import random_policy_pairs
 from difo_cli.methods.adversarial import ExpertSampler
 from difo_cli.methods.base import FrozenReward, StateNormalizer, TransitionBatch, make_normalizer
+from difo_cli.methods.offline import fit_offline, mean_reward
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import load
 from difo_cli.workflows.inputs import load_task_demos
@@ -80,3 +81,28 @@ def test_every_discriminator_gives_finite_rewards_out_of_range(task_data, method
         assert r.shape == (len(obs),)
         assert torch.isfinite(r).all(), f"{method} on {name} {label}: non-finite rewards"
         assert r.abs().max() < 100, f"{method} on {name} {label}: |reward| up to {r.abs().max():.1f}"
+
+
+@pytest.mark.slow
+def test_difo_reward_survives_a_3mm_knock_of_the_objects_the_expert_never_touches(task_data) -> None:  # type: ignore[no-untyped-def]
+    # Issue 29: with the old floor (0.1 × the median of all half-ranges, itself a still
+    # feature's on microwave) moving the 31 still features by 3 mm took DIFO's reward of random
+    # transitions from 0.03 to 0; a scale from the moving features keeps most of it.
+    name, task, demos, random = task_data
+    if name != "microwave":
+        pytest.skip("the still objects are microwave's")
+    pairs = demos.obs_pairs()
+    both = np.concatenate([pairs.obs, pairs.next_obs])
+    still = torch.as_tensor((both.max(0) - both.min(0)) / 2 < 1.2e-3)
+    assert int(still.sum()) == 31
+    recipe = load(ROOT / "recipes" / "microwave.yaml")
+    torch.manual_seed(0)
+    model = METHODS["difo"].build(recipe.method, task.obs_space, StateNormalizer.from_pairs(pairs))
+    fit_offline(model, demos, random, 640, recipe.method.batch_size, recipe.method.disc_lr)
+    obs, next_obs = torch.as_tensor(random.obs), torch.as_tensor(random.next_obs)
+    torch.manual_seed(1)
+    level = mean_reward(model, obs, next_obs)
+    torch.manual_seed(1)
+    knocked = mean_reward(model, obs + 0.003 * still, next_obs + 0.003 * still)
+    assert level > 1e-3, f"the discriminator gives random transitions no reward at all ({level:.2g})"
+    assert knocked >= 0.5 * level, f"a 3 mm knock takes the reward from {level:.3g} to {knocked:.3g}"

@@ -45,3 +45,31 @@ def test_history_keeps_only_the_latest_transitions() -> None:
           np.zeros(6, np.float32))
     assert h.size() == 4 and sorted(h.obs[:, 0].tolist()) == [2, 3, 4, 5]
     np.testing.assert_array_equal(h.next_obs, h.obs + 10)  # each s' stays with its s
+
+
+def test_reward_stats_cover_every_step_since_the_last_read_and_the_episodes_first_steps() -> None:
+    from difo_cli.rl.reward_wrapper import FIRST_STEPS
+
+    def reward(obs: torch.Tensor, next_obs: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
+        return torch.arange(1, len(obs) + 1, dtype=torch.float32)  # env i earns i + 1 each step
+
+    # PointMaze U-maze episodes last hundreds of steps: 10 steps stay within the first episode.
+    venv = LearnedRewardVecEnv(make_vec_env(get_task("pointmaze-umaze"), 2, 0), reward, 100, "cpu")
+    venv.reset()
+    for _ in range(10):
+        venv.step_async(np.zeros((2, 2), np.float32))
+        venv.step_wait()
+    mean, share = venv.take_reward_stats()
+    assert mean == 1.5  # the mean over all 20 env steps, not the last step's
+    assert share == FIRST_STEPS / 10
+    assert all(np.isnan(v) for v in venv.take_reward_stats())  # the sums start again
+
+
+def test_every_step_is_an_episodes_first_when_episodes_last_one_step() -> None:
+    venv = LearnedRewardVecEnv(make_vec_env(get_task("sine"), 3, 0),
+                               lambda o, n, t: torch.ones(len(o)), capacity=10, device="cpu")
+    venv.reset()
+    for _ in range(5):
+        venv.step_async(np.full((3, 1), 0.2, np.float32))
+        venv.step_wait()
+    assert venv.take_reward_stats() == (1.0, 1.0)

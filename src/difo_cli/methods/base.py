@@ -173,21 +173,28 @@ class StateNormalizer(nn.Module):
     the discriminator's input — and so the reward — from drifting with the agent's history and
     outliers, and it puts expert states in the [−1, 1] range the noise schedule assumes.
 
-    Two guards keep inputs the nets can have learnt something about (issue 12): a feature that
-    barely moves in the demos (the kettle in the microwave demos) gets a half-range of at least
-    ``floor_fraction`` of the median feature's, instead of a tiny one that turns a random
-    policy's knock into values of ~3,000; and every value is clamped to ±``bound`` (5: two
-    expert ranges beyond either edge), so a transition far outside the demos is "far", not an
-    extrapolation the nets never saw. Within the expert range the map is unchanged.
+    Two guards keep inputs the nets can have learnt something about (issues 12 and 29): a
+    feature that barely moves in the demos (the kettle and the other untouched objects in the
+    microwave demos) gets a half-range of at least ``floor_fraction`` of the median half-range
+    *of the features that move* (those within ``moving_fraction`` of the largest half-range),
+    so a 3 mm knock of a still object is a small step in normalised units, not several expert
+    ranges; and every value is clamped to ±``bound`` (5: two expert ranges beyond either edge),
+    so a transition far outside the demos is "far", not an extrapolation the nets never saw.
+    Within the expert range of a moving feature the map is unchanged.
+
+    The floor is taken from the moving features alone because on microwave the median of all
+    59 features is itself a still one (1.1e-3 m): 0.1 × that median floored nothing
+    (``docs/benchmarks.md``, issue 29, shows the map before and after on every state task).
     """
 
     center: torch.Tensor
     half_range: torch.Tensor
 
     def __init__(self, obs_shape: tuple[int, ...], bound: float = 5.0, floor_fraction: float = 0.1,
-                 min_half_range: float = 1e-3) -> None:
+                 moving_fraction: float = 0.01, min_half_range: float = 1e-3) -> None:
         super().__init__()
         self.bound, self.floor_fraction, self.min_half_range = bound, floor_fraction, min_half_range
+        self.moving_fraction = moving_fraction
         self.register_buffer("center", torch.zeros(obs_shape))
         self.register_buffer("half_range", torch.ones(obs_shape))
 
@@ -197,10 +204,15 @@ class StateNormalizer(nn.Module):
         lo, hi = both.min(axis=0), both.max(axis=0)
         norm = cls(tuple(both.shape[1:]), **settings)
         half = (hi - lo) / 2
-        floor = max(norm.min_half_range, norm.floor_fraction * float(np.median(half)))
         norm.center.copy_(torch.as_tensor((hi + lo) / 2))
-        norm.half_range.copy_(torch.as_tensor(np.maximum(half, floor)))
+        norm.half_range.copy_(torch.as_tensor(np.maximum(half, norm.floor_of(half))))
         return norm
+
+    def floor_of(self, half: np.ndarray) -> float:
+        """The smallest half-range any feature gets: ``floor_fraction`` × the median half-range
+        of the moving features, and at least ``min_half_range``."""
+        moving = half[half >= self.moving_fraction * half.max()]
+        return max(self.min_half_range, self.floor_fraction * float(np.median(moving)))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return ((x - self.center) / self.half_range).clamp(-self.bound, self.bound)

@@ -309,8 +309,8 @@ class IQLearnSource(RewardSource):
         agent.configure(config, expert)
         self.agent = self.sac = agent
 
-    def learned_reward_mean(self) -> float:
-        return float(self.sac.last_reward_mean)
+    def learned_reward_stats(self) -> tuple[float, float]:
+        return float(self.sac.last_reward_mean), float("nan")
 
     def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         if self.sac.replay_buffer is None:

@@ -64,10 +64,12 @@ class OnlineTrainer:
     def metrics_row(self) -> dict[str, Any]:
         success, ret = self.train_stats()
         sb3 = self.agent.logger.name_to_value
+        reward_mean, first_steps_share = self.source.learned_reward_stats()
         return {
             "train/success_rate": success, "train/return_mean": ret,
             "train/episodes": len(self.agent.ep_info_buffer or []),
-            "train/learned_reward_mean": self.source.learned_reward_mean(),
+            "train/learned_reward_mean": reward_mean,
+            "train/learned_reward_first_steps_share": first_steps_share,
             **{f"{self.ctx.rl.algo}/{k.split('/')[-1]}": float(v) for k, v in sb3.items()
                if k.startswith("train/")},
             **self.extra_metrics(),

@@ -350,8 +350,8 @@ class OTReward(RewardSource):
         self.buffer: OTReplayBuffer = agent.replay_buffer
         self.sums = {"episodes": 0, "steps": 0, "reward": 0.0, "cost": 0.0}
 
-    def learned_reward_mean(self) -> float:
-        return float(self.buffer.last_reward_mean)
+    def learned_reward_stats(self) -> tuple[float, float]:
+        return float(self.buffer.last_reward_mean), float("nan")
 
     def after_round(self) -> None:
         for episode in self.buffer.take_finished():

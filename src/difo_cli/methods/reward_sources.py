@@ -50,8 +50,10 @@ class RewardSource(ABC):
     agent_transitions: AgentTransitions | None = None
 
     @abstractmethod
-    def learned_reward_mean(self) -> float:
-        """Mean learned reward (before any normalisation) of the last SAC batch or env step."""
+    def learned_reward_stats(self) -> tuple[float, float]:
+        """The learned reward (before any normalisation) since the last metrics row: its mean
+        (over the last SAC batch, or every env step where rewards are fixed at collection), and
+        the share of it given in episodes' first steps (NaN where rewards are relabelled)."""
 
     def before_learning(self, trainer: Pretrainer) -> None:  # noqa: B027 (an optional hook)
         """Called once, before the first round of a run that is not resumed."""
@@ -78,8 +80,8 @@ class ReplayRelabelling(RewardSource):
         self.buffer.reward_fn = reward
         self.agent_transitions = self.buffer
 
-    def learned_reward_mean(self) -> float:
-        return float(self.buffer.last_reward_mean)
+    def learned_reward_stats(self) -> tuple[float, float]:
+        return float(self.buffer.last_reward_mean), float("nan")
 
     def after_round(self) -> None:
         # SB3 trains next (same condition, same counts): its batches, relabelled by the
@@ -102,8 +104,8 @@ class CollectionTimeReward(RewardSource):
         self.agent = build_agent(rl, self.venv, seed, device, classes=classes)
         self.agent_transitions = self.history = self.rewarded.history
 
-    def learned_reward_mean(self) -> float:
-        return self.rewarded.last_reward_mean
+    def learned_reward_stats(self) -> tuple[float, float]:
+        return self.rewarded.take_reward_stats()
 
     def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         h = self.history
@@ -122,8 +124,8 @@ class EnvReward(RewardSource):
                  classes: AgentClasses | None = None) -> None:
         self.venv, self.agent = venv, build_agent(rl, venv, seed, device, classes=classes)
 
-    def learned_reward_mean(self) -> float:
-        return float("nan")
+    def learned_reward_stats(self) -> tuple[float, float]:
+        return float("nan"), float("nan")
 
     def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         if not isinstance(self.agent, SAC) or self.agent.replay_buffer is None:
@@ -145,8 +147,8 @@ class FrozenPretrainedReward(RewardSource):
         self.venv = self.normalized or self.rewarded
         self.agent = build_agent(rl, self.venv, seed, device, classes=classes)
 
-    def learned_reward_mean(self) -> float:
-        return self.rewarded.last_reward_mean
+    def learned_reward_stats(self) -> tuple[float, float]:
+        return self.rewarded.take_reward_stats()
 
     def before_learning(self, trainer: Pretrainer) -> None:
         trainer.pretrain(self.model)

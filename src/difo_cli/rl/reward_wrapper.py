@@ -45,10 +45,16 @@ class TransitionHistory:
                 torch.as_tensor(self.terminals[inds], device=self.device))
 
 
+FIRST_STEPS = 3  # an episode's first steps, where the arm has not yet left the start pose
+
+
 class LearnedRewardVecEnv(VecEnvWrapper):
     """Replaces every step's reward with ``reward_fn(s, s')`` and records the transition.
 
     Wrap it *outside* ``VecMonitor`` so logged episode returns stay the env's true returns.
+    It keeps the sums of the rewards it gave since :meth:`take_reward_stats` was last called,
+    in all and in each episode's first ``FIRST_STEPS`` steps (issue 29: on microwave 84% of a
+    random episode's reward fell there, which a mean of the last step alone cannot show).
     """
 
     def __init__(self, venv: VecEnv, reward_fn: RewardFn, capacity: int, device: str) -> None:
@@ -57,12 +63,23 @@ class LearnedRewardVecEnv(VecEnvWrapper):
         space = venv.observation_space
         self.dtype = np.dtype(np.uint8 if space.dtype == np.uint8 else np.float32)
         self.history = TransitionHistory(capacity, tuple(space.shape or ()), self.dtype, device)
-        self.last_reward_mean = float("nan")
         self._last_obs: np.ndarray | None = None
+        self._episode_steps = np.zeros(venv.num_envs, np.int64)
+        self._sums = {"steps": 0, "reward": 0.0, "first": 0.0}
+
+    def take_reward_stats(self) -> tuple[float, float]:
+        """(mean reward per env step, share of the summed reward given in episodes' first
+        ``FIRST_STEPS`` steps) since the last call, NaN where no step (or no reward) was given;
+        the sums start again."""
+        sums, self._sums = self._sums, {"steps": 0, "reward": 0.0, "first": 0.0}
+        mean = sums["reward"] / sums["steps"] if sums["steps"] else float("nan")
+        share = sums["first"] / sums["reward"] if sums["reward"] else float("nan")
+        return mean, share
 
     def reset(self) -> Any:
         obs = self.venv.reset()
         self._last_obs = np.asarray(obs)
+        self._episode_steps[:] = 0
         return obs
 
     def step_wait(self) -> VecEnvStepReturn:
@@ -80,5 +97,8 @@ class LearnedRewardVecEnv(VecEnvWrapper):
         self.history.add(self._last_obs, next_obs, terminals)
         self._last_obs = np.asarray(obs)
         rewards_np = rewards.detach().cpu().numpy().astype(np.float32)
-        self.last_reward_mean = float(rewards_np.mean())
+        self._sums["steps"] += len(rewards_np)
+        self._sums["reward"] += float(rewards_np.sum(dtype=np.float64))
+        self._sums["first"] += float(rewards_np[self._episode_steps < FIRST_STEPS].sum(dtype=np.float64))
+        self._episode_steps = np.where(dones, 0, self._episode_steps + 1)
         return obs, rewards_np, dones, infos
