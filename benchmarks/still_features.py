@@ -55,7 +55,8 @@ def main() -> None:
         torch.manual_seed(0)
         norm = StateNormalizer.from_pairs(pairs, **settings)
         model = METHODS[args.method].build(recipe.method, task.obs_space, norm)
-        fit_offline(model, demos, random, args.updates, recipe.method.batch_size, recipe.method.disc_lr)
+        fit_offline(model, demos, random, args.updates // 64, 64, recipe.method.batch_size,
+                    recipe.method.disc_lr)
         rewards, losses = [], []
         for shift in (0.0, 0.003, 0.01):
             s, s2 = obs + shift * still, next_obs + shift * still

@@ -130,7 +130,8 @@ def test_the_policy_gradient_moves_the_planner_and_never_the_idm(datasets_root: 
 
 
 def test_an_idm_step_on_agent_data_learns_the_inverse_dynamics(datasets_root: Path) -> None:
-    """Replay rows with s' = s + 0.45·a: the IDM's mean action approaches a = (s' − s)/0.45."""
+    """Replay rows with s' = s + 0.45·a: the policy's action, given the true s' as its plan,
+    approaches a = (s' − s)/0.45."""
     trainer = smoke_trainer(datasets_root, ["method.idm_lr=3e-3"])
     try:
         buf, gen = trainer.buffer, torch.Generator().manual_seed(1)
@@ -143,9 +144,14 @@ def test_an_idm_step_on_agent_data_learns_the_inverse_dynamics(datasets_root: Pa
         obs, acts, next_obs = (torch.as_tensor(x.reshape(-1, 1)) for x in (s.numpy(), a.numpy(),
                                                                            (s + MAX_STEP * a).numpy()))
 
+        actor = trainer.actor
+        # Read through the acting path with the true s' as the plan, so that an IDM trained on
+        # (s', s) swapped (in training only) fails here: forward() feeds it (N(s), plan).
+        actor.sample_plan = lambda o, deterministic=False: actor.normalized(next_obs)  # type: ignore[method-assign]
+
         def error() -> float:
             with torch.no_grad():
-                return idm_loss(trainer.actor, obs, acts, next_obs)[1]["depo/idm_action_mse"].item()
+                return (actor(obs, deterministic=True) - acts).pow(2).mean().item()
 
         before = error()
         for _ in range(300):

@@ -126,7 +126,7 @@ def test_one_step_feeds_the_objective_what_it_says(expert_q: str) -> None:
         q_a = sac.critic(a_s, acts)[0].reshape(-1)
         q_e = v[:8] if expert_q == "soft_value" else sac.critic(e_s, acts[torch.arange(8) % 6])[0].reshape(-1)
         r_e, r_a = q_e - y[:8], q_a - y[8:]
-        expected = -r_e.mean() + (v - y).mean() + 0.5 * torch.cat([r_e, r_a]).pow(2).mean()
+        expected = -r_e.mean() + (v - y).mean() + 1 / (4 * alpha) * torch.cat([r_e, r_a]).pow(2).mean()
         assert expert_q == "soft_value" or not torch.allclose(q_e, v[:8])
     target_before = [p.clone() for p in sac.critic_target.parameters()]
     torch.manual_seed(3)
@@ -149,7 +149,7 @@ def test_critic_values_expert_states_above_agent_ones(swap: bool, expert_q: str)
     follow the labels, so swapped expert/agent terms in the loss fail here.
 
     In the state-only form the objective's implied rewards also settle at r_E > 0 > r_A (the χ²
-    optimum is +1 / −1). In the authors' form they do not on these batches, whose actions carry
+    optimum is ±2·chi2_alpha). In the authors' form they do not on these batches, whose actions carry
     no information: Q(s_E, a_A) at random actions sits below V(s_E) at the actor's (near-argmax)
     action, a gap the bootstrapped target passes on; on a real task (the U-maze recipe, 40k
     steps) both forms reach r_E ≈ +0.8, r_A ≈ −0.8."""
@@ -158,12 +158,15 @@ def test_critic_values_expert_states_above_agent_ones(swap: bool, expert_q: str)
     side = -1.0 if swap else 1.0
     e_s, e_n = half_plane(512, side, gen)
     a_s, a_n = half_plane(512, -side, gen)
+    # χ² weight 1/(4·0.5) (IQ-Learn's offline default), not the authors' 1/(4·ent_coef) = 25:
+    # that pins the implied rewards at ±0.02, and V then separates only through bootstrapping over
+    # many target updates, far more than these 300 steps.
     sac = plane_sac(FixedExpert(e_s, e_n, 128, 0), batch_size=128, critic_lr=1e-3, actor_lr=1e-3,
-                    expert_q=expert_q)
+                    expert_q=expert_q, chi2_alpha=0.5)
     fill(sac, a_s, a_n, torch.rand(512, 2, generator=gen) * 2 - 1)
     sac.train(300, 128)
     row = sac.pop_stats()
-    if expert_q == "soft_value":
+    if expert_q == "soft_value":  # a fifth of the χ² optimum ±2·chi2_alpha
         assert row["iq/reward_expert"] > 0.2 and row["iq/reward_agent"] < -0.2, row
     held = torch.Generator().manual_seed(1)
     v_expert = sac.soft_value(half_plane(1000, side, held)[0])
@@ -298,3 +301,21 @@ def test_a_stopped_run_resumes_exactly(datasets_root: Path, tmp_path: Path,
     assert same(rows[:4], comparable(whole.metrics())[:4])
     assert same(comparable(run.evals())[:2], comparable(whole.evals())[:2])  # up to the resume point at 256
     assert run.meta()["status"] == "finished" and len(run.meta()["resumed"]) == 1
+
+
+def test_train_moves_the_target_critic_toward_the_critic_by_tau() -> None:
+    """SAC's Polyak update after every critic step: Q̄ ← τ·Q + (1 − τ)·Q̄ (the Sine smoke run
+    never bootstraps, so only this catches a missing update)."""
+    gen = torch.Generator().manual_seed(0)
+    e_s, e_n = half_plane(64, 1.0, gen)
+    a_s, a_n = half_plane(64, -1.0, gen)
+    sac = plane_sac(FixedExpert(e_s, e_n, 16, 0), batch_size=16)
+    fill(sac, a_s, a_n, torch.rand(64, 2, generator=gen) * 2 - 1)
+    before = [p.detach().clone() for p in sac.critic_target.parameters()]
+    sac.train(1, 16)
+    after = list(sac.critic_target.parameters())
+    critic = list(sac.critic.parameters())
+    assert sac.tau == 0.05
+    for old, new, online in zip(before, after, critic, strict=True):
+        torch.testing.assert_close(new, sac.tau * online + (1 - sac.tau) * old)
+    assert any(not torch.equal(old, new) for old, new in zip(before, after, strict=True))

@@ -98,7 +98,7 @@ def test_difo_reward_survives_a_3mm_knock_of_the_objects_the_expert_never_touche
     recipe = load(ROOT / "recipes" / "microwave.yaml")
     torch.manual_seed(0)
     model = METHODS["difo"].build(recipe.method, task.obs_space, StateNormalizer.from_pairs(pairs))
-    fit_offline(model, demos, random, 640, recipe.method.batch_size, recipe.method.disc_lr)
+    fit_offline(model, demos, random, 10, 64, recipe.method.batch_size, recipe.method.disc_lr)
     obs, next_obs = torch.as_tensor(random.obs), torch.as_tensor(random.next_obs)
     torch.manual_seed(1)
     level = mean_reward(model, obs, next_obs)

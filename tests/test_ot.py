@@ -327,10 +327,9 @@ def test_a_resumed_run_abandons_the_episodes_in_progress() -> None:
         buffer.add(np.zeros((2, 1), np.float32), np.zeros((2, 1), np.float32), np.zeros((2, 1), np.float32),
                    np.zeros(2), np.array([False, False]), [{}, {}])
     arrays, state = source.state()
+    assert [len(e) for e in buffer.open] == [3, 3]
     restored, _ = walk_source([5, 5])
     restored.restore(arrays, state)
-    assert [len(e) for e in restored.buffer.open] == [3, 3]
-    restored.buffer.abandon_open_episodes()
     assert [len(e) for e in restored.buffer.open] == [0, 0]
     assert all(e.start == 3 for e in restored.buffer.open) and restored.buffer.n_rewarded == 0
 
@@ -343,3 +342,15 @@ def test_pixel_tasks_are_refused() -> None:
     with pytest.raises(ValueError, match="vector observations only"):
         OTTrainer(OTConfig(), ctx)
 
+
+
+def test_time_outs_are_not_terminals_and_terminations_are() -> None:
+    """SAC's target bootstraps through a time limit, not through a termination: a row whose
+    episode was truncated samples with done 0, one whose episode terminated with done 1."""
+    source, _ = walk_source([5, 5])
+    buffer = source.buffer
+    zeros = np.zeros((2, 1), np.float32)
+    buffer.add(zeros, zeros, zeros, np.zeros(2), np.array([True, True]),
+               [{}, {"TimeLimit.truncated": True}])  # env 0 terminates, env 1 times out
+    batch = buffer.samples_at(np.array([0, 0]), np.array([0, 1]))
+    assert batch.dones.reshape(-1).tolist() == [1.0, 0.0]

@@ -10,8 +10,7 @@ method:
   batch_size: 256
   actor_lr: 3.0e-5
   critic_lr: 3.0e-4
-  ent_coef: 0.01
-  chi2_alpha: 0.5   # IQ-Learn's own default (χ² weight 1/(4·0.5)); the paper gives no value
+  ent_coef: 0.01   # also sets the χ² weight, 1/(4·0.01) = 25 (the authors'; the paper gives none)
   expert_q: agent_actions   # expert row i with agent row i's action (the authors'); or soft_value
 rl:
   algo: sac

@@ -13,8 +13,7 @@ method:
   batch_size: 256
   actor_lr: 1.0e-4   # the toy's RL lr 1e-3 (as its other recipes) for the critic, the paper's 1:10 for the actor
   critic_lr: 1.0e-3
-  ent_coef: 0.01
-  chi2_alpha: 0.5   # IQ-Learn's own default (χ² weight 1/(4·0.5)); the paper gives no value
+  ent_coef: 0.01   # also sets the χ² weight, 1/(4·0.01) = 25 (the authors'; the paper gives none)
   expert_q: agent_actions   # expert row i with agent row i's action (the authors'); or soft_value
 rl:
   algo: sac

@@ -37,11 +37,25 @@ Objectives, each round (a rollout of ``n_envs × train_freq`` transitions; ``B``
 
 Approximations and departures:
 
-- log π(a|s) is intractable (an integral over ŝ'); SAC's entropy term uses log I(a|s, ŝ') of the
-  sampled action given the sampled plan, a one-sample stand-in that ignores the planner's own
-  spread (the authors' DIFO baseline is a SAC subclass whose actor is planner ∘ IDM; official
-  notes §3.8 describe no other estimate). The planner's σ_h is moved by Q's gradient (through
-  the sampled plan) only, not by an entropy bonus of its own.
+Three declared departures from the authors' DePO baseline (reviewed against their code, issue 29;
+each changes what is optimised, none reads an expert action):
+
+- **SAC's log π is the inverse model's**, log I(a | s, ŝ') of the sampled action given the
+  sampled plan; the authors' is the planner's, log h(ŝ' | s). log π(a|s) itself is intractable
+  (an integral over ŝ'); SAC's temperature is tuned to a target entropy of −dim A, which is an
+  entropy over actions, so the action's density is the one it is about (the planner's is over
+  the D state dimensions). The planner's σ_h is moved by Q's gradient through the sampled plan
+  only, not by an entropy bonus of its own.
+- **The inverse model is fitted by likelihood** (the squashed-Gaussian NLL above), the authors'
+  by the MSE of its deterministic output tanh(μ_I): the likelihood also fits σ_I, which the
+  sampled training actions then use; under MSE σ_I is never fitted.
+- **Rollouts sample a plan**, ŝ' ~ h(·|s), then a ~ I(·|s, ŝ'); the authors feed the planner's
+  mean to the inverse model. Sampling both keeps the composed policy's exploration π = ∫ h·I
+  (and matches the actor loss's samples); the deterministic policy (evaluation) uses the mean
+  plan, as theirs.
+
+Other choices:
+
 - The supervised term is summed into every SAC actor step: a step pre-hook on the actor's
   optimiser adds ∇(λ_h·MSE) to the gradient SAC's actor loss left, before the Adam step — the
   same update as adding it to the actor loss, without a copy of SB3's ``SAC.train``. Its

@@ -15,7 +15,8 @@ never read), with α the fixed entropy coefficient, γ from the ``rl`` block, an
     r_A    = Q(s_A, a_A) − y_A                   (the agent's implied reward)
 
 the critic minimises (φ = identity, the authors' "value" form over expert + agent rows, and the
-χ² regulariser on all rows, weight 1/(4·chi2_alpha))
+χ² regulariser on all rows, weight 1/(4·chi2_alpha), chi2_alpha = α unless set: the authors'
+weight 1/(4·ent_coef), which IQ-Learn's own code also takes from its entropy coefficient)
 
     L_Q = − mean_E[r_E]  +  mean_{E ∪ A}[V(s) − y]  +  1/(4·chi2_alpha) · mean_{E ∪ A}[r²]
 
@@ -51,8 +52,9 @@ actor's Q(s, a) comes to prefer actions whose next states have a high V (expert-
 the target network's semi-gradient that carries this signal: with exact gradients and on-policy
 occupancies both V terms would telescope to (1 − γ)·E[V(s₀)] and cancel. (2) The per-transition
 state-only reward V(s) − γV̄(s') is potential shaping of V and orders transitions badly (a step
-toward higher V scores *lower*); the objective's pair r_E > 0 > r_A (χ² optimum +1 / −1 at
-alpha 0.5) and V itself are what rank expert above agent (``tests/test_iq_learn.py``), and
+toward higher V scores *lower*); the objective's pair r_E > 0 > r_A (χ² optimum ±2·chi2_alpha:
+±0.02 at the authors' 0.01, ±1 at IQ-Learn's offline default 0.5) and V itself are what rank
+expert above agent (``tests/test_iq_learn.py``), and
 ``iq/reward_agent`` (r_A) is ``train/learned_reward_mean``. (3) Where expert and agent *states*
 share one distribution and every step ends its episode (the Sine toy: s ~ U[0, 1], one step),
 r_E carries no information about s' at all: no state-only IQ-Learn (either form) can learn Sine;
@@ -112,8 +114,9 @@ class IQLearnConfig(MethodSettings):
     ent_coef: Annotated[float, Field(gt=0)] = Field(
         default=0.01, description="Fixed SAC entropy coefficient α (not learnt)."
     )
-    chi2_alpha: Annotated[float, Field(gt=0)] = Field(
-        default=0.5, description="IQ-Learn's method.alpha: the χ² regulariser's weight is 1/(4·alpha)."
+    chi2_alpha: Annotated[float, Field(gt=0)] | None = Field(
+        default=None, description="The χ² regulariser's weight is 1/(4·chi2_alpha); unset, the "
+        "entropy coefficient (the authors': 1/(4·0.01) = 25, implied rewards at ±2·alpha = ±0.02)."
     )
     expert_q: Literal["agent_actions", "soft_value"] = Field(
         default="agent_actions", description="The expert's Q(s_E, a_E) in the objective: Q(s_E, a_A) "
@@ -168,7 +171,7 @@ class IQLearnSAC(SAC):
             raise ValueError("IQ-Learn uses a fixed entropy coefficient, not ent_coef 'auto'")
         self.expert = expert
         self.actor_lr, self.critic_lr = config.actor_lr, config.critic_lr
-        self.chi2_weight = 1.0 / (4.0 * config.chi2_alpha)
+        self.chi2_weight = 1.0 / (4.0 * (config.chi2_alpha or config.ent_coef))
         self.expert_q = config.expert_q
         self._set_learning_rates()
         self.stat_sums: Stats = {}

@@ -378,7 +378,11 @@ class OTReward(RewardSource):
         return arrays, {**state, "rewarder": self.rewarder.state(), "sums": dict(self.sums)}
 
     def restore(self, arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None:
+        """Continue from a resume point. A resumed run's envs start fresh episodes, so the ones
+        in progress at the resume point can never end: they are abandoned (their rows are never
+        rewarded, never sampled), or the next episode would be stitched onto them."""
         self.buffer.restore(arrays, state)
+        self.buffer.abandon_open_episodes()
         self.rewarder.restore(state["rewarder"])
         self.sums = dict(state["sums"])
 
@@ -402,8 +406,3 @@ class OTTrainer(OnlineTrainer):
     def extra_metrics(self) -> dict[str, Any]:
         return self.ot_source.metrics()
 
-    def restore(self) -> None:
-        """Continue from the resume point; the envs start fresh episodes, so the ones in
-        progress at the resume point are abandoned (their rows are never sampled)."""
-        super().restore()
-        self.ot_source.buffer.abandon_open_episodes()
