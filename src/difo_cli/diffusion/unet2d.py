@@ -61,6 +61,15 @@ class ConditionalUNet2D(nn.Module):
     """Predicts the noise in ``x_t`` (B, C_x, H, W) given t (B,), label (B,) and, unless
     ``cond_shape`` is None, a condition image (B, C_s, H, W).
 
+    ``time_scale_shift`` is how each ResNet block takes the embedding (diffusers'
+    ``resnet_time_scale_shift``): ``default`` adds its projection to the features *before* the
+    block's second GroupNorm, as the authors' net does; ``scale_shift`` applies it as a FiLM
+    scale and shift *after* that norm. With the authors' small net the first level has 4 channels
+    in 4 groups, so the norm subtracts each channel's mean and removes an added per-channel
+    embedding entirely (and most of it at the 8- and 16-channel levels, 2 and 4 channels a
+    group): at initialisation the output barely depends on t or the label (issue 29,
+    ``docs/benchmarks.md``).
+
     ``condition_crop`` > 0 crops that many pixels off the condition: at a random offset per
     image in training (and at reward time too with ``crop_at_reward``, as the authors do),
     centred otherwise, so rewards stay deterministic by default.
@@ -79,7 +88,7 @@ class ConditionalUNet2D(nn.Module):
     def __init__(
         self, x_shape: tuple[int, int, int], cond_shape: tuple[int, int, int] | None,
         block_channels: tuple[int, ...], groups: int, layers_per_block: int, cond_dim: int,
-        condition_crop: int = 0, crop_at_reward: bool = False,
+        condition_crop: int = 0, crop_at_reward: bool = False, time_scale_shift: str = "default",
     ) -> None:
         super().__init__()
         from diffusers import UNet2DModel  # 3 s to import: only when a pixel model is built
@@ -91,6 +100,7 @@ class ConditionalUNet2D(nn.Module):
             block_out_channels=block_channels, down_block_types=("DownBlock2D",) * n,
             up_block_types=("UpBlock2D",) * n, layers_per_block=layers_per_block,
             norm_num_groups=groups, class_embed_type="identity", add_attention=False,
+            resnet_time_scale_shift=time_scale_shift,
         )
         self.label_table = nn.Embedding(2, emb_dim)
         self.crop, self.crop_at_reward = condition_crop, crop_at_reward

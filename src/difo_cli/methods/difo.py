@@ -103,6 +103,10 @@ class PixelDenoiserConfig(BaseModel):
         "authors' RandomResizedCrop to (H−10)×(W−10) also rescales)."
     )
     crop_at_reward: bool = Field(default=False, description="Random crops at reward time too.")
+    unet_time_scale_shift: Literal["default", "scale_shift"] = Field(
+        default="default", description="How each ResNet block takes the time + label + state "
+        "embedding: added before its GroupNorm (the authors') or as a FiLM scale and shift after it."
+    )
 
     @model_validator(mode="after")
     def _groups_divide_channels(self) -> PixelDenoiserConfig:
@@ -123,6 +127,7 @@ def build_denoiser(
     return ConditionalUNet2D(
         x_shape, cond_shape, tuple(config.unet_channels), config.unet_groups,  # type: ignore[arg-type]
         config.unet_layers_per_block, config.condition_dim, config.condition_crop, config.crop_at_reward,
+        config.unet_time_scale_shift,
     )
 
 
