@@ -9,6 +9,7 @@ with every still feature shifted by 3 mm and 1 cm (in s and s'), beside the expe
 on those rows.
 
     python benchmarks/still_features.py --task microwave
+    python benchmarks/still_features.py --maps      # the floor, old and new, on every state task
 """
 
 from __future__ import annotations
@@ -30,6 +31,24 @@ from difo_cli.workflows.inputs import load_task_demos
 ROOT = Path(__file__).resolve().parents[1]
 MAPS = {"old floor (median of all)": {"moving_fraction": 0.0}, "new floor (median of moving)": {}}
 STILL = 1.2e-3
+STATE_TASKS = ["sine", "pointmaze", "pointmaze-umaze", "antmaze", "fetchpush", "door", "walker", "microwave"]
+
+
+def map_table() -> None:
+    """Per state task (its shipped DIFO recipe's demos): the floor under each map, how many
+    features it lifts, and how many half-ranges the change alters."""
+    print("| task | features | old floor | floored (old) | new floor | floored (new) | half-ranges changed |")
+    print("|---|---|---|---|---|---|---|")
+    for name in STATE_TASKS:
+        _task, demos = load_task_demos(load(ROOT / "recipes" / f"{name}.yaml"), ROOT / "datasets")
+        pairs = demos.obs_pairs()
+        both = np.concatenate([pairs.obs, pairs.next_obs])
+        half = (both.max(0) - both.min(0)) / 2
+        old, new = (StateNormalizer.from_pairs(pairs, **settings) for settings in MAPS.values())
+        floors = [m.floor_of(half) for m in (old, new)]
+        changed = int((old.half_range != new.half_range).sum())
+        print(f"| {name} | {len(half)} | {floors[0]:.3g} | {int((half < floors[0]).sum())} | "
+              f"{floors[1]:.3g} | {int((half < floors[1]).sum())} | {changed} |")
 
 
 def main() -> None:
@@ -38,8 +57,12 @@ def main() -> None:
     parser.add_argument("--method", default="difo")
     parser.add_argument("--updates", type=int, default=640)
     parser.add_argument("--steps", type=int, default=450)
+    parser.add_argument("--maps", action="store_true", help="only the per-task floor table")
     args = parser.parse_args()
     torch.set_num_threads(1)
+    if args.maps:
+        map_table()
+        return
     recipe = load(ROOT / "recipes" / args.task / f"{args.method}.yaml")
     task, demos = load_task_demos(recipe, ROOT / "datasets")
     pairs = demos.obs_pairs()

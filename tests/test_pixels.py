@@ -186,3 +186,27 @@ def test_condition_crop_is_a_translation_of_each_image() -> None:
         offsets.add(found)
     assert len(offsets) > 1  # offsets are drawn per image
     torch.testing.assert_close(center_crop(x, 2), x[..., 1:7, 1:7])
+
+
+@pytest.mark.parametrize("time_scale_shift", ["default", "scale_shift"])
+def test_the_embedding_reaches_the_first_level_only_as_a_scale_and_shift(time_scale_shift: str) -> None:
+    """The authors' small net (4 channels in 4 GroupNorm groups at its first level) adds the
+    time + label + state embedding before a GroupNorm that subtracts each channel's mean, which
+    removes it: the first level's output is the same for both labels and any t. Applied as a
+    scale and shift after the norm (``scale_shift``), it changes that output (issue 29)."""
+    torch.manual_seed(0)
+    net = ConditionalUNet2D((1, 64, 64), (2, 64, 64), (4, 8, 16), 4, 1, 16,
+                            time_scale_shift=time_scale_shift).eval()
+    block = net.unet.down_blocks[0].resnets[0]
+    seen: list[torch.Tensor] = []
+    block.register_forward_hook(lambda _m, _i, out: seen.append(out.detach()))
+    x, cond = torch.randn(4, 1, 64, 64), torch.rand(4, 2, 64, 64) * 2 - 1
+    with torch.no_grad():
+        for label, t in ((0, 100), (1, 100), (0, 900)):
+            net(x, torch.full((4,), t), torch.full((4,), label), cond)
+    label_change = (seen[0] - seen[1]).abs().max().item()
+    time_change = (seen[0] - seen[2]).abs().max().item()
+    if time_scale_shift == "default":
+        assert label_change < 1e-4 and time_change < 1e-4, (label_change, time_change)  # eps only
+    else:
+        assert label_change > 1e-2 and time_change > 1e-3, (label_change, time_change)
