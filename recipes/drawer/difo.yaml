@@ -26,7 +26,7 @@ method:
   condition_dim: 16
   condition_crop: 10
   crop_at_reward: false
-  disc_lr: 1.0e-4
+  disc_lr: 1.0e-3   # paper 1e-4: at 64 steps a round it leaves the U-Net untrained for ~7 rounds (issue 29)
   batch_size: 64
   n_disc_updates_per_round: 64
 rl:
