@@ -1,5 +1,6 @@
-# The DIFO paper's appendix settings, transcribed as data, and every place a shipped recipe
-# departs from them. tests/test_paper_hyperparameters.py checks each shipped recipe against it.
+# The DIFO paper's appendix settings, transcribed as data; every place a shipped recipe departs
+# from them is in src/difo_cli/analysis/paper/departures.yaml. tests/test_paper_hyperparameters.py
+# checks each shipped recipe against both.
 #
 # Source: ../shared/reference/difo-paper.tex (paths relative to the repository root)
 #   - table:hyperparameter      appendix "Training details", tex lines 1614-1757 (per method × task)
@@ -22,8 +23,9 @@
 # `skip: {Column: reason}` leaves a cell unchecked where the row does not describe what the
 # recipe builds there.
 #
-# Choices (where a recipe keeps a value other than the paper's, it is under `departures` with
-# its reason, and the reason is also a comment next to the key in the recipe):
+# Choices (where a recipe keeps a value other than the paper's, it is declared with its reason in
+# src/difo_cli/analysis/paper/departures.yaml, package data that `difo report` reads too, and the
+# reason is also a comment next to the key in the recipe):
 #   the paper's value is the reference; a recipe keeps the authors' value only where their
 #   reported runs used it AND the table cell is evidently not what ran (it contradicts the
 #   paper's own text or other tables, is implausible, or repeats a default into a column whose
@@ -342,179 +344,6 @@ variants:
   - {recipe: recipes/antmaze/difo-100.yaml, key: demos.n_trajectories, paper: 100, transitions: 7000}
   - {recipe: recipes/antmaze/difo-50.yaml, key: demos.n_trajectories, paper: 50, transitions: 3500}
   - {recipe: recipes/antmaze/difo-25.yaml, key: demos.n_trajectories, paper: 25, transitions: 1750}
-
-# Every shipped value that departs from a transcribed one. `recipes` are globs; in the recipes
-# they match, every checked cell of `key` must depart from `paper` with exactly the `recipe`
-# value (so this list stays true), and each recipe says why in a comment on that key's line.
-departures:
-  # --- the RL backend -------------------------------------------------------------------------
-  - recipes: [recipes/door.yaml, recipes/door/*.yaml]
-    key: rl.algo
-    paper: sac
-    recipe: ppo
-    reason: >-
-      authors': the table's RL row swaps Door and Walker (notes §3, §5.4: ppo_il_door for Door,
-      sac_il for Walker); the PPO table is ppo_il_door itself, Door's 10M budget and [64, 64] tanh
-      policy are PPO-sized
-  - recipes: [recipes/walker.yaml, recipes/walker/*.yaml]
-    key: rl.algo
-    paper: ppo
-    recipe: sac
-    reason: >-
-      authors': the table's RL row swaps Door and Walker (notes §3, §5.4: sac_il for Walker);
-      Walker's [512]×3 ReLU policy is the authors' SAC one
-  - recipes: [recipes/door.yaml, recipes/door/*.yaml, recipes/carracing.yaml, recipes/carracing/*.yaml,
-              recipes/microwave.yaml, recipes/microwave/*.yaml, recipes/drawer.yaml, recipes/drawer/*.yaml]
-    key: rl.clip_range
-    paper: 0.001
-    recipe: 0.2
-    reason: >-
-      authors' (ppo_il_door and ppo_il_car, notes §5.4): a 0.001 ratio clip would barely move the
-      policy per update, evidently a typo
-  - recipes: [recipes/carracing.yaml, recipes/carracing/*.yaml, recipes/microwave.yaml,
-              recipes/microwave/*.yaml, recipes/drawer.yaml, recipes/drawer/*.yaml]
-    key: rl.n_epochs
-    paper: 5
-    recipe: 10
-    reason: >-
-      authors' ppo_il_car (notes §5.4), which CarRacing and Kitchen ran (the Meta-World config is
-      the same): the PPO table's single column (headed "h") equals ppo_il_door in every other
-      entry, so it documents the Door config, not the 8192-transition rollouts of ppo_il_car
-  - recipes: [recipes/door.yaml, recipes/door/*.yaml]
-    key: rl.disc_buffer_size
-    paper: 1000000
-    recipe: 10000
-    reason: >-
-      authors' (notes §5.2: 10,000 for Door): PPO is on-policy, its discriminator draws from the
-      latest rollouts; 1M is the SAC replay size repeated across the row
-  - recipes: [recipes/carracing.yaml, recipes/carracing/*.yaml]
-    key: rl.disc_buffer_size
-    paper: 1000000
-    recipe: 8192
-    reason: >-
-      authors' (notes §5.2: 8192 for CarRacing, one ppo_il_car rollout): PPO is on-policy; 1M is
-      the SAC replay size repeated across the row
-  # --- DIFO-Uncond ------------------------------------------------------------------------------
-  - recipes: [recipes/*/difo-uncond.yaml]
-    key: method.bce_weight
-    paper: 0
-    recipe: 1.0
-    reason: >-
-      authors' (notes §3.7) and the paper's own text (Sec. 5, "optimized only with L_BCE"): with
-      λ_BCE 0 the agent label would never be trained and the reward would carry no signal
-  - recipes: [recipes/*/difo-uncond.yaml]
-    key: method.mse_weight
-    paper: 1
-    recipe: 0.0
-    reason: >-
-      authors' (notes §3.7) and the paper's own text (Sec. 5, "optimized only with L_BCE"); the
-      table's 0 / 1 is the BCE / MSE pair swapped
-  # --- CarRacing discriminators (CNN) -------------------------------------------------------------
-  - recipes: [recipes/carracing/gaifo.yaml, recipes/carracing/waifo.yaml, recipes/carracing/airlfo.yaml,
-              recipes/carracing/difo-uncond.yaml]
-    key: method.batch_size
-    paper: 64
-    recipe: 16
-    reason: >-
-      authors' demo batch 16 for CarRacing's CNN discriminators (notes §3, §3.7): the table's
-      CarRacing column for these repeats the state-task defaults (it lists a 128×5 MLP)
-  - recipes: [recipes/carracing/gaifo.yaml, recipes/carracing/waifo.yaml, recipes/carracing/airlfo.yaml]
-    key: each(method.hidden)
-    paper: 128
-    recipe: 256
-    reason: >-
-      authors' CnnRewardNet (notes §3): conv trunk, linear to 512, MLP [256]×3; the table's 128×5
-      is the state tasks' MLP discriminator
-  - recipes: [recipes/carracing/gaifo.yaml, recipes/carracing/waifo.yaml, recipes/carracing/airlfo.yaml]
-    key: len(method.hidden)
-    paper: 5
-    recipe: 3
-    reason: >-
-      authors' CnnRewardNet (notes §3): conv trunk, linear to 512, MLP [256]×3; the table's 128×5
-      is the state tasks' MLP discriminator
-  # --- environments and data (the task registry, src/difo_cli/envs/registry.py) -----------------
-  - recipes: [recipes/walker.yaml, recipes/walker/*.yaml]
-    key: task.env_id
-    paper: Walker2d-v4
-    recipe: Walker2d-v5
-    reason: >-
-      kept v5 (the task registry's value): v5 fixes v4's asymmetric foot friction (both feet get
-      the left foot's, Gymnasium issue 477) and is the version Gymnasium maintains; the shipped
-      PPO expert and its demo are v5. The dynamics differ only at the right foot's contacts, so
-      returns stay comparable with the paper's v4 numbers at the level of our evidence
-  - recipes: [recipes/fetchpush.yaml, recipes/fetchpush/*.yaml]
-    key: task.env_id
-    paper: FetchPush-v2
-    recipe: FetchPushDense-v4
-    reason: >-
-      FetchPush-v2 is not registered in gymnasium-robotics 1.4 (only v1, on mujoco-py, and v4);
-      v4 is v2 with two reset fixes (v3: reset restores the internal state; v4: the initial state
-      matches its documentation), same 31-d task; Dense only changes the logged, unused reward
-      (the authors used Dense too, notes §4.1)
-  - recipes: [recipes/pointmaze.yaml, recipes/pointmaze/*.yaml]
-    key: task.env_id
-    paper: PointMaze_Medium-v3
-    recipe: PointMaze_MediumDense-v3
-    reason: >-
-      Dense only changes the logged, unused reward (the authors used Dense too, notes §4.1)
-  - recipes: [recipes/antmaze.yaml, recipes/antmaze/*.yaml, recipes/antmaze-noisy.yaml,
-              recipes/antmaze-noisy/*.yaml]
-    key: task.env_id
-    paper: AntMaze_UMaze-v4
-    recipe: AntMaze_UMazeDense-v4
-    reason: >-
-      Dense only changes the logged, unused reward (the authors used Dense too, notes §4.1)
-  - recipes: [recipes/door.yaml, recipes/door/*.yaml]
-    key: task.env_id
-    paper: AdroitHandDoorCustom-v1
-    recipe: AdroitHandDoor-v1
-    reason: >-
-      the authors' Custom id is their copy of AdroitHandDoor-v1 with success at hinge >= 0.5 rad
-      (notes §4.2); the door task reads success with that threshold itself
-  - recipes: [recipes/carracing.yaml, recipes/carracing/*.yaml]
-    key: task.env_id
-    paper: CarRacing-v2
-    recipe: CarRacing-v3
-    reason: >-
-      CarRacing-v2 is not registered in gymnasium 1.x; v3 differs only in ending a completed lap as
-      a termination instead of a truncation
-  - recipes: [recipes/antmaze.yaml, recipes/antmaze/*.yaml, recipes/antmaze-noisy.yaml,
-              recipes/antmaze-noisy/*.yaml]
-    key: task.horizon
-    paper: 70
-    recipe: 700
-    reason: >-
-      authors' 700 steps (notes §4.1); the paper's 7,000 transitions per 100 demos (and 14,000 per
-      200, 1,750 per 25) imply 70-step episodes, a tenth of the authors' fixed horizon: the counts
-      look 10× off
-  # --- CPU-sized and toy variants ----------------------------------------------------------------
-  - recipes: [recipes/pointmaze-umaze.yaml, recipes/pointmaze-umaze/*.yaml]
-    key: task.env_id
-    paper: PointMaze_Medium-v3
-    recipe: PointMaze_UMazeDense-v3
-    reason: >-
-      pointmaze-umaze is the CPU-sized variant of pointmaze (the U-maze); recipes/pointmaze* keep
-      the paper's medium maze
-  - recipes: [recipes/pointmaze-umaze.yaml, recipes/pointmaze-umaze/*.yaml]
-    key: task.horizon
-    paper: 600
-    recipe: 300
-    reason: >-
-      pointmaze-umaze is the CPU-sized variant (the U-maze is solved in 300 steps); pointmaze keeps
-      the paper's 600
-  - recipes: [recipes/pointmaze-umaze.yaml, recipes/pointmaze-umaze/*.yaml]
-    key: budget.env_steps
-    paper: 1000000
-    recipe: 300000
-    reason: >-
-      pointmaze-umaze is the CPU-sized variant; recipes/pointmaze* keep the paper's 1M
-  - recipes: [recipes/sine.yaml, recipes/sine/*.yaml]
-    key: rl.lr
-    paper: 3.0e-4
-    recipe: 1.0e-3
-    reason: >-
-      the Sine toy is not a task of the RL table (the appendix gives its data only); lr 1e-3 is
-      what learns in 64k steps (measured, see the recipe's header)
 
 # Reviewed cells whose recipes were changed to the paper's value (issue 12). Checked like the rest
 # (each must now match the paper); kept here as the record of what was chosen and why.

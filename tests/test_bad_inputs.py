@@ -553,6 +553,35 @@ def test_a_file_where_the_runs_root_should_be(roots: tuple[Path, Path], tmp_path
                    "is a file, not a folder", (tmp_path, *roots))
 
 
+@pytest.mark.parametrize("case", ["under a file", "cannot be created", "cannot be written", "env var"])
+def test_roots_that_cannot_be_used_are_refused_before_any_work(roots: tuple[Path, Path], tmp_path: Path,
+                                                              case: str) -> None:
+    """A runs or datasets root under a file, or one that cannot be made (/proc takes no new
+    folders) or written (sysfs refuses files even to root): one line naming it, exit 2, and
+    the probe leaves nothing behind."""
+    datasets, runs = roots
+    blocker = _write(tmp_path / "blocker", "a file")
+    bad = {"under a file": blocker / "runs", "cannot be created": Path("/proc/difo-runs/x"),
+           "cannot be written": Path("/sys"), "env var": blocker}[case]
+    why = {"under a file": f"{blocker} is a file, not a folder", "cannot be created": "cannot create it",
+           "cannot be written": "cannot write in it", "env var": "is a file, not a folder"}[case]
+    if case == "env var":
+        before = snapshot(tmp_path, *roots)
+        result = runner.invoke(app, ["train", str(SINE), "--datasets", str(datasets)],
+                               env={"DIFO_RUNS": str(bad)})
+        assert result.exit_code == 2 and f"--runs {bad}: {why}" in result.output, result.output
+        assert snapshot(tmp_path, *roots) == before
+        return
+    assert_refused(["train", str(SINE), "--runs", str(bad), "--datasets", str(datasets)],
+                   f"--runs {bad}: {why}", (tmp_path, *roots))
+    assert_refused(["sweep", str(ROOT / "recipes" / "sweeps" / "loss-ratio.yaml"), "--runs", str(bad)],
+                   f"--runs {bad}: {why}", (tmp_path, *roots))
+    assert_refused(["collect", "sine", "--datasets", str(bad)], f"--datasets {bad}: {why}",
+                   (tmp_path, *roots))
+    assert_refused(["train", str(SINE), "--collect", "--runs", str(runs), "--datasets", str(bad)],
+                   f"--datasets {bad}: {why}", (tmp_path, *roots))
+
+
 # --------------------------------------------------------------------------- internal errors
 
 

@@ -12,11 +12,11 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
+from difo_cli.analysis.curves import collect_curves, summary_table
+from difo_cli.analysis.levels import Levels, from_file, from_options
+from difo_cli.analysis.plots import learning_curves_figure
+from difo_cli.analysis.rundata import find_runs
 from difo_cli.cli import app
-from difo_cli.curves import collect_curves, summary_table
-from difo_cli.levels import Levels, from_file, from_options
-from difo_cli.plots import learning_curves_figure
-from difo_cli.rundata import find_runs
 
 RECIPE = {
     "format_version": 1, "name": "pointmaze-difo", "task": "pointmaze",
@@ -162,7 +162,9 @@ def test_bad_levels_are_one_line(tmp_path: Path, args: list[str], levels_yaml: s
 
 
 def test_plotting_modules_import_no_training_code() -> None:
-    code = ("import sys, difo_cli.curves, difo_cli.plots, difo_cli.rundata, difo_cli.levels\n"
+    modules = ", ".join(f"difo_cli.analysis.{m}" for m in ("curves", "plots", "rundata", "levels", "paper",
+                                                           "comparison", "report"))
+    code = (f"import sys, {modules}\n"
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('torch', 'stable_baselines3')"
             " or m.startswith(('difo_cli.recipes', 'difo_cli.runs', 'difo_cli.methods', 'difo_cli.rl',"
             " 'difo_cli.envs', 'difo_cli.workflows'))))")
@@ -190,7 +192,7 @@ def test_a_curve_counting_batches_beside_env_steps_says_so_in_the_legend(tmp_pat
 
 
 def test_step_ticks_are_short() -> None:
-    from difo_cli.plots import step_label
+    from difo_cli.analysis.plots import step_label
 
     assert [step_label(x) for x in (0, 500, 50_000, 250_000, 1_500_000, 2e6)] == [
         "0", "500", "50k", "250k", "1.5M", "2M"]

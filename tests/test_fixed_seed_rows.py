@@ -13,7 +13,9 @@ A change meant to alter some keys only, on platforms other than the one it was m
 the rest comparable: those files name the keys per case under ``unrecorded_keys`` (their
 values are gone from the file), and the test compares every other key. Issue 29 changed
 ``train/learned_reward_mean`` where rewards are fixed at collection (PPO, DIFO-NA) from the
-last env step's to the rollout's mean and added ``train/learned_reward_first_steps_share``.
+last env step's to the rollout's mean and added ``train/learned_reward_first_steps_share``;
+its new IQ-Learn χ² default changed every ``iq-learn-own`` row, recorded on the platform it was
+made on only.
 """
 
 from __future__ import annotations

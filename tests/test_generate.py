@@ -7,8 +7,8 @@ import torch
 from conftest import SMOKE
 from typer.testing import CliRunner
 
+from difo_cli.analysis.plots import plot_generated
 from difo_cli.cli import app
-from difo_cli.plots import plot_generated
 
 runner = CliRunner()
 

@@ -12,23 +12,38 @@ SRC = ROOT / "src" / "difo_cli"
 ALLOWED = {
     "diffusion": set(),
     "data": {"errors", "files"},
-    "files": set(),
+    "files": {"errors"},
+    "stopping": set(),
     "envs": {"envs", "data", "errors", "files", "versions"},
     "rl": {"rl", "envs", "data", "errors"},
     # methods get a narrow TrainContext and a RunSink: never the recipe or the run directory
-    "methods": {"methods", "diffusion", "rl", "data", "envs", "errors"},
+    "methods": {"methods", "diffusion", "rl", "data", "envs", "errors", "stopping"},
     "recipes": {"errors", "methods", "rl"},
-    "runs": {"recipes", "rundata", "errors", "files", "versions"},
+    "runs": {"recipes", "analysis", "errors", "files", "versions"},
     "generation": {"data", "envs", "methods"},
     "workflows": {"workflows", "data", "envs", "errors", "files", "methods", "recipes", "rl", "runs",
-                  "generation"},
-    # plotting reads run files as plain data: never training code, so runs of any age plot
-    "text": set(),
-    "levels": {"errors"},
-    "rundata": {"errors", "files"},
-    "curves": {"errors", "files", "rundata", "levels", "text"},
-    "plots": {"errors", "files", "rundata", "curves"},
+                  "generation", "stopping"},
+    # reading and drawing run files, the paper's curves and the report read plain data, never
+    # training code, so runs of any age read, plot and report (ANALYSIS: the direction inside)
+    "analysis": {"analysis", "errors", "files"},
 }
+
+# inside difo_cli.analysis: module -> the analysis modules it may import
+ANALYSIS = {
+    "text": set(),
+    "levels": set(),
+    "rundata": set(),
+    "paper": set(),
+    "curves": {"levels", "paper", "rundata", "text"},
+    "plots": {"curves"},
+    "comparison": {"curves", "levels", "paper", "rundata", "text"},
+    "report": {"comparison", "curves", "levels", "paper", "plots", "rundata", "text"},
+}
+# Third-party packages that train, simulate or validate recipes: the analysis package imports none
+# of them, not even inside a function (its modules are imported without them in a fresh process
+# by tests/test_report.py).
+TRAINING_PACKAGES = {"torch", "stable_baselines3", "gymnasium", "gymnasium_robotics", "mujoco", "metaworld",
+                     "minari", "diffusers", "ot", "ray", "cv2", "tensorboard", "pydantic"}
 
 
 def is_module(dotted: str) -> bool:
@@ -54,6 +69,31 @@ def test_layer_imports(layer: str) -> None:
     for path in paths:
         extra = difo_imports(path) - ALLOWED[layer]
         assert not extra, f"{path.relative_to(SRC)} imports {extra}"
+
+
+def _analysis_imports(path: Path) -> tuple[set[str], set[str]]:
+    """The analysis modules ``path`` imports, and the top-level packages of all its imports."""
+    inner, packages = set(), set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            packages |= {a.name.split(".")[0] for a in node.names}
+            inner |= {a.name.split(".")[2] for a in node.names if a.name.startswith("difo_cli.analysis.")}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            packages.add(node.module.split(".")[0])
+            if node.module == "difo_cli.analysis":
+                inner |= {a.name for a in node.names}
+            elif node.module.startswith("difo_cli.analysis."):
+                inner.add(node.module.split(".")[2])
+    return inner, packages
+
+
+def test_the_analysis_package_keeps_its_direction_and_imports_no_training_code() -> None:
+    modules = {p.stem: p for p in (SRC / "analysis").glob("*.py") if p.stem != "__init__"}
+    assert set(modules) == set(ANALYSIS), "add the new analysis module to ANALYSIS"
+    for name, path in modules.items():
+        inner, packages = _analysis_imports(path)
+        assert inner <= ANALYSIS[name], f"analysis/{name}.py imports {inner - ANALYSIS[name]}"
+        assert not packages & TRAINING_PACKAGES, f"analysis/{name}.py imports {packages & TRAINING_PACKAGES}"
 
 
 def test_nothing_imports_the_cli() -> None:

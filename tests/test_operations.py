@@ -209,7 +209,7 @@ def test_checkpoints_kept_at_fractions_of_the_budget(sine_run: RunDir) -> None:
 def test_a_seed_trained_twice_counts_once_in_the_curves(tmp_path: Path) -> None:
     """A stopped run and the finished rerun of the same seed (a sweep after a crash) make one
     seed, the finished one."""
-    from difo_cli.curves import collect_curves
+    from difo_cli.analysis.curves import collect_curves
 
     recipe = recipes.load(SMOKE / "sine-difo.yaml")
     stopped, _ = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")

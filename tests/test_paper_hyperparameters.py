@@ -4,9 +4,10 @@ The paper's tables are transcribed in ``tests/paper_hyperparameters.yaml`` (its 
 where in the tex, and how a row names a recipe value). Each shipped recipe (``recipes/*.yaml``,
 ``recipes/*/*.yaml``; not smoke/ or sweeps/) is resolved and every transcribed value that
 applies to its task and method is compared with it. A mismatch fails unless it is one of the
-file's ``departures``; a departure fails when the recipe no longer holds its declared value (or
-no longer departs), so the list stays true; and every departing recipe says why in a comment on
-the key's line.
+declared ``departures`` (package data, ``src/difo_cli/analysis/paper/departures.yaml``, which
+``difo report`` lists beside the runs); a departure fails when the recipe no longer holds its
+declared value (or no longer departs), so the list stays true; and every departing recipe says
+why in a comment on the key's line.
 """
 
 from __future__ import annotations
@@ -26,9 +27,11 @@ import yaml
 from conftest import ROOT
 
 from difo_cli import recipes
+from difo_cli.analysis.paper import departures
 from difo_cli.envs.registry import TaskSpec, get_task
 
 PAPER: dict[str, Any] = yaml.safe_load(Path(__file__).with_name("paper_hyperparameters.yaml").read_text())
+DEPARTURES = departures()
 SHIPPED = sorted(
     p.relative_to(ROOT).as_posix()
     for p in [*ROOT.glob("recipes/*.yaml"), *ROOT.glob("recipes/*/*.yaml")]
@@ -193,7 +196,7 @@ def all_cells() -> list[Cell]:
 
 
 def departure_for(cell: Cell) -> dict[str, Any] | None:
-    for d in PAPER["departures"]:
+    for d in DEPARTURES:
         if d["key"] == cell.key and cell.recipe in matched(d["recipes"]):
             return d
     return None
@@ -207,6 +210,8 @@ def show(value: Any) -> str:
 
 def test_transcription_is_whole() -> None:
     """Every row has a value per task column, and a row without a recipe key says why."""
+    assert "departures" not in PAPER, ("declare departures in src/difo_cli/analysis/paper/departures.yaml "
+                                       "(package data `difo report` reads), not in the transcription")
     n = len(PAPER["columns"])
     for name, section in PAPER["hyperparameters"].items():
         assert section["rows"], name
@@ -240,7 +245,7 @@ def test_recipe_matches_the_paper(path: str) -> None:
         else:
             problems.append(f"{path}: {c.key}: paper {show(c.paper)} ({c.source}), recipe {show(c.actual)}; "
                             f"use the paper's value or declare it under `departures` in "
-                            f"tests/paper_hyperparameters.yaml")
+                            f"src/difo_cli/analysis/paper/departures.yaml")
     assert not problems, "\n".join(problems)
 
 
@@ -253,7 +258,7 @@ def _cells_of(entry: dict[str, Any]) -> list[Cell]:
     return found
 
 
-@pytest.mark.parametrize("entry", PAPER["departures"], ids=lambda d: f"{d['key']}@{d['recipes'][0]}")
+@pytest.mark.parametrize("entry", DEPARTURES, ids=lambda d: f"{d['key']}@{d['recipes'][0]}")
 def test_declared_departure_is_true(entry: dict[str, Any]) -> None:
     assert entry.get("reason"), f"{entry['key']}: a departure needs its reason"
     for c in _cells_of(entry):
@@ -291,7 +296,7 @@ def key_line(text: str, key: str) -> str | None:
     return None
 
 
-@pytest.mark.parametrize("entry", PAPER["departures"], ids=lambda d: f"{d['key']}@{d['recipes'][0]}")
+@pytest.mark.parametrize("entry", DEPARTURES, ids=lambda d: f"{d['key']}@{d['recipes'][0]}")
 def test_departing_recipe_says_why(entry: dict[str, Any]) -> None:
     for path in sorted({c.recipe for c in _cells_of(entry)}):
         line = key_line((ROOT / path).read_text(), entry["key"])

@@ -21,6 +21,12 @@ class RunError(DifoError):
     """A run directory is missing, incomplete or would be overwritten."""
 
 
+class WriteError(DifoError):
+    """A file could not be written: the disk is full, a file-size limit or quota was reached,
+    or the folder is not writable. Files finished before are intact (every write is atomic or
+    a whole line), so the fix is space, then the same command (a run: ``--resume``)."""
+
+
 def clip(text: str, limit: int = 80) -> str:
     """``text`` cut to about ``limit`` characters, so that a message never echoes a huge input."""
     return text if len(text) <= limit else f"{text[: limit - 15]}… ({len(text):,} chars)"

@@ -4,6 +4,11 @@ machine (``spawn``ed processes, at most ``workers`` at a time) or as Ray tasks o
 A job failing, or its process dying, never stops the others: its outcome says what went wrong
 and where its log is. Every job writes its output to ``<runs>/<recipe>/logs/s<seed>-<stamp>.log``
 and reports progress through a queue, so the caller can draw one live table for all of them.
+
+On this machine a worker stops like ``difo train`` does on SIGTERM or Ctrl-C (a resume point
+at its next safe point, :mod:`difo_cli.stopping`), and so do all of them when the launcher gets
+one: it starts no more jobs and asks the running ones to stop, then waits for them; a second
+signal to the launcher kills them at once.
 """
 
 from __future__ import annotations
@@ -11,13 +16,15 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import queue
+import signal
 import time
 import traceback
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO, Any
 
+from difo_cli import stopping
 from difo_cli.errors import DifoError, clip
 from difo_cli.methods.context import Progress
 from difo_cli.recipes import Recipe
@@ -46,6 +53,8 @@ class SeedOutcome:
     run_path: Path | None = None
     result: EvalResult | None = None
     error: str | None = None
+    stopped: str | None = None  # the line saying where it stopped on a signal, and how to go on
+    signum: int | None = None  # the signal that stopped it
 
 
 # Called with (job index, report) for each report a worker sends while its job runs: a Progress,
@@ -94,14 +103,25 @@ def _train_logged(index: int, job: SeedJob, log_path: Path, reports: Any, log: I
             last_put[:] = [now, p.last_eval]
             reports.put((index, p))
 
+    created: list[Path] = []
+
+    def on_run_created(run: RunDir) -> None:
+        created.append(run.path)
+        reports.put((index, run.path))
+
     try:
         if job.resume is not None:
             run = RunDir(job.resume)
-            reports.put((index, run.path))
-            result = resume(run, job.datasets_root, job.command, report)
+            on_run_created(run)
+            result = resume(run, job.datasets_root, job.command, report,
+                            on_notice=lambda line: print(f"note: {line}", file=log))
         else:
             run, result = train(job.recipe, job.seed, job.runs_root, job.datasets_root, job.command,
-                                report, on_run_created=lambda run: reports.put((index, run.path)))
+                                report, on_run_created=on_run_created)
+    except stopping.RunStopped as stop:
+        print(stop.message, file=log)
+        return SeedOutcome(job.seed, log_path, created[-1] if created else None, stopped=stop.message,
+                           signum=stop.signum)
     except Exception as err:
         traceback.print_exc(file=log)
         return SeedOutcome(job.seed, log_path, error=f"{type(err).__name__}: {err}")
@@ -109,47 +129,115 @@ def _train_logged(index: int, job: SeedJob, log_path: Path, reports: Any, log: I
     return SeedOutcome(job.seed, log_path, run.path, result)
 
 
-def _worker(index: int, job: SeedJob, log_path: Path, reports: Any) -> None:
-    reports.put((index, run_seed(index, job, log_path, reports)))
+def _worker(index: int, job: SeedJob, log_path: Path, reports: Any, stop_flag: Any) -> None:
+    """A job in its own process: stops on its own signals, or when the launcher sets
+    ``stop_flag`` (to the signal it got)."""
+    with stopping.stop_on_signals():
+        stopping.watch(stop_flag)
+        try:
+            outcome = run_seed(index, job, log_path, reports)
+        except stopping.RunStopped as stop:  # before its run directory existed
+            outcome = SeedOutcome(job.seed, log_path, stopped=f"by {stop.signal_name} before it started "
+                                  "training; start it again", signum=stop.signum)
+        reports.put((index, outcome))
 
 
 def run_local(jobs: Sequence[SeedJob], workers: int, on_report: OnReport) -> list[SeedOutcome]:
     """Run ``jobs``, at most ``workers`` at a time, each in its own process; outcomes in the
     order of ``jobs``, reports keyed by job index. A process that dies without reporting
-    (killed, out of memory) is a failed job, and the others carry on."""
-    ctx = mp.get_context("spawn")
-    reports = ctx.Queue()
-    pending = list(enumerate(jobs))
-    running: dict[int, tuple[Any, Path]] = {}
-    outcomes: dict[int, SeedOutcome] = {}
-    found_dead: set[int] = set()  # dead at one check; failed if still unreported at the next
-    while pending or running:
-        while pending and len(running) < workers:
-            index, job = pending.pop(0)
-            log_path = job.new_log_path()
-            proc = ctx.Process(target=_worker, args=(index, job, log_path, reports), daemon=False)
-            proc.start()
-            running[index] = (proc, log_path)
+    (killed, out of memory) is a failed job, and the others carry on. On SIGTERM or Ctrl-C the
+    jobs not started yet stay so (their outcome says it) and the running ones stop (see the
+    module); a stopped job's outcome has ``stopped``."""
+    pool = _Pool(jobs, workers, on_report)
+    with stopping.stop_on_signals(grace_s=None):
         try:
-            index, report = reports.get(timeout=0.25)
-        except queue.Empty:
-            for index, (proc, log_path) in list(running.items()):
-                if proc.is_alive():
-                    continue
-                if index in found_dead:
-                    proc.join()
-                    outcomes[index] = SeedOutcome(jobs[index].seed, log_path,
-                                                  error=f"worker died (exit code {proc.exitcode})")
-                    del running[index]
-                found_dead.add(index)
-            continue
-        if isinstance(report, SeedOutcome):
-            outcomes[index] = report
-            proc, _ = running.pop(index)
+            pool.run()
+        except stopping.RunStopped as stop:  # a second signal: the workers go at once
+            pool.kill(stop.signum)
+    return pool.outcomes()
+
+
+class _Pool:
+    """The launcher's side of :func:`run_local`: the worker processes, their reports and
+    outcomes, and the stop the launcher passes on to them."""
+
+    def __init__(self, jobs: Sequence[SeedJob], workers: int, on_report: OnReport) -> None:
+        self.jobs, self.workers, self.on_report = jobs, workers, on_report
+        self.ctx = mp.get_context("spawn")
+        self.reports = self.ctx.Queue()
+        self.stop_flag = self.ctx.Value("i", 0)  # the signal the launcher got, for the workers
+        self.pending = list(enumerate(jobs))
+        self.running: dict[int, tuple[Any, Path]] = {}
+        self.run_paths: dict[int, Path] = {}
+        self.done: dict[int, SeedOutcome] = {}
+
+    def run(self) -> None:
+        found_dead: set[int] = set()  # dead at one check; failed if still unreported at the next
+        while self.running or (self.pending and not self.stop_flag.value):
+            asked = stopping.requested()
+            if asked is not None and not self.stop_flag.value:
+                self.stop_flag.value = asked  # every worker stops at its next safe point
+            while self.pending and len(self.running) < self.workers and not self.stop_flag.value:
+                self.start(*self.pending.pop(0))
+            try:
+                index, report = self.reports.get(timeout=0.25)
+            except queue.Empty:
+                for index, (proc, log_path) in list(self.running.items()):
+                    if proc.is_alive():
+                        continue
+                    if index in found_dead:
+                        proc.join()
+                        self.done[index] = SeedOutcome(
+                            self.jobs[index].seed, log_path, self.run_paths.get(index),
+                            error=f"worker died (exit code {proc.exitcode})")
+                        del self.running[index]
+                    found_dead.add(index)
+                continue
+            if isinstance(report, SeedOutcome):
+                self.done[index] = report
+                proc, _ = self.running.pop(index)
+                proc.join()
+            else:
+                if isinstance(report, Path):
+                    self.run_paths[index] = report
+                self.on_report(index, report)
+
+    def start(self, index: int, job: SeedJob) -> None:
+        log_path = job.new_log_path()
+        proc = self.ctx.Process(target=_worker, args=(index, job, log_path, self.reports, self.stop_flag),
+                                daemon=False)
+        # Ctrl-C reaches the whole process group: a worker still starting up would die of it with
+        # a traceback. It starts with SIGINT ignored, until its own handler takes over.
+        saved = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            proc.start()
+        finally:
+            signal.signal(signal.SIGINT, saved)
+        self.running[index] = (proc, log_path)
+
+    def kill(self, signum: int) -> None:
+        for index, (proc, log_path) in self.running.items():
+            proc.kill()
             proc.join()
-        else:
-            on_report(index, report)
-    return [outcomes[i] for i in range(len(jobs))]
+            run = self.run_paths.get(index)
+            self.done[index] = SeedOutcome(self.jobs[index].seed, log_path, run, signum=signum, stopped=(
+                f"{run or 'before its run directory existed'}: killed at once by a second "
+                f"{signal.Signals(signum).name}; "
+                + (f"continue from its last resume point with `difo train --resume {run}`" if run
+                   else "start it again")))
+        self.running.clear()
+
+    def outcomes(self) -> list[SeedOutcome]:
+        """In the order of the jobs. A job stopped by a signal of its own (the launcher got
+        none) carries no ``signum``: the launcher ran to its end."""
+        for index, job in self.pending:
+            self.done[index] = SeedOutcome(job.seed, job.runs_root / job.recipe.name / "logs",
+                                           stopped="not started: the launcher was stopped",
+                                           signum=int(self.stop_flag.value) or None)
+        outcomes = [self.done[i] for i in range(len(self.jobs))]
+        if self.stop_flag.value:
+            return outcomes
+        return [replace(o, signum=None) for o in outcomes]
 
 
 def run_ray(jobs: Sequence[SeedJob], address: str | None, on_report: OnReport) -> list[SeedOutcome]:

@@ -2,11 +2,14 @@
 
 ``runs/<recipe>/<task>__<method>__s<seed>__<YYYYmmdd-HHMMSS>/`` holds ``recipe.yaml``
 (resolved, single seed), ``meta.json``, ``metrics.jsonl``, ``eval.csv``, ``log.txt`` and
-``checkpoints/{last,best}/``. Every file is written atomically or appended line by line.
+``checkpoints/{last,best}/``. Every file is written atomically or appended a whole line at a
+time, so a kill or a full disk leaves every file finished before intact; the process writing a
+run holds its ``.lock`` (``fcntl.flock``), so two processes never write one run.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
@@ -23,11 +26,20 @@ import numpy as np
 import torch
 
 from difo_cli import __version__, recipes
-from difo_cli.errors import RunError
-from difo_cli.files import atomic_dir, atomic_write_bytes
+from difo_cli.analysis.rundata import EVAL_COLUMNS, PROGRESS_COLUMNS, RunFiles, find_runs, read_json
+from difo_cli.analysis.rundata import damaged as _damaged
+from difo_cli.errors import RunError, WriteError, clip
+from difo_cli.files import (
+    append_line,
+    atomic_dir,
+    atomic_write_bytes,
+    held_by,
+    lock_holder,
+    try_lock,
+    write_error,
+    write_file,
+)
 from difo_cli.recipes import Recipe
-from difo_cli.rundata import EVAL_COLUMNS, PROGRESS_COLUMNS, RunFiles, find_runs, read_json
-from difo_cli.rundata import damaged as _damaged
 from difo_cli.versions import git_revision, package_versions
 
 
@@ -48,12 +60,14 @@ def load_tensors(path: Path, map_location: str = "cpu") -> Any:
     import warnings
 
     try:
-        with warnings.catch_warnings():  # torch warns about the pickle protocol of foreign files
-            warnings.simplefilter("ignore")
-            return torch.load(path, map_location=map_location, weights_only=True)
+        data = path.read_bytes()  # read first: torch's reader calls a truncated file an OSError too
     except OSError as err:
         raise RunError(f"{path}: cannot read it ({err.strerror})") from None
-    except Exception as err:  # torch raises UnpicklingError, RuntimeError, EOFError, ... here
+    try:
+        with warnings.catch_warnings():  # torch warns about the pickle protocol of foreign files
+            warnings.simplefilter("ignore")
+            return torch.load(io.BytesIO(data), map_location=map_location, weights_only=True)
+    except Exception as err:  # torch raises UnpicklingError, RuntimeError, EOFError, OSError ... here
         raise _damaged(path, f"not a plain tensor checkpoint: {type(err).__name__}: "
                              f"{str(err).splitlines()[0] if str(err) else ''}") from None
 
@@ -81,27 +95,30 @@ class RunDir(RunFiles):
         super().__init__(path)
         self._events: Any = None  # the TensorBoard writer, opened by the first metric
         self._purge_step: int | None = None  # on resume: drop events logged after the resume point
+        self._lock: int | None = None  # the descriptor of .lock while this process writes the run
+        self._resume_from: Path | None = None  # the resume point chosen by check_resume_point
 
     def _tensorboard(self, step: int, scalars: dict[str, Any]) -> None:
         """The same numbers as TensorBoard events under ``tb/`` (``tensorboard --logdir runs``)."""
-        if self._events is None:
-            from torch.utils.tensorboard import SummaryWriter
+        try:
+            if self._events is None:
+                from torch.utils.tensorboard import SummaryWriter
 
-            self._events = SummaryWriter(str(self.path / "tb"), flush_secs=10, purge_step=self._purge_step)
-        for key, value in scalars.items():
-            if isinstance(value, int | float) and not isinstance(value, bool):
-                self._events.add_scalar(key, value, step)
+                self._events = SummaryWriter(str(self.path / "tb"), flush_secs=10,
+                                             purge_step=self._purge_step)
+            for key, value in scalars.items():
+                if isinstance(value, int | float) and not isinstance(value, bool):
+                    self._events.add_scalar(key, value, step)
+        except OSError as err:  # the writer's thread failed (a full disk); it says so here
+            raise write_error(self.path / "tb", err) from None
 
     @classmethod
     def create(cls, root: Path, recipe: Recipe, seed: int, command: str, device: str) -> RunDir:
-        stamp = time.strftime("%Y%m%d-%H%M%S")
-        path = root / recipe.name / f"{recipe.task}__{recipe.method.name}__s{seed}__{stamp}"
-        if path.exists():
-            raise RunError(f"{path} already exists; wait a second or remove it")
-        path.mkdir(parents=True)
-        run = cls(path)
+        run = cls(cls._new_dir(root / recipe.name, f"{recipe.task}__{recipe.method.name}__s{seed}__"
+                                               f"{time.strftime('%Y%m%d-%H%M%S')}"))
+        run.lock()
         single = recipe.model_copy(update={"seeds": [seed]})
-        atomic_write_text(path / "recipe.yaml", recipes.dump(single))
+        atomic_write_text(run.path / "recipe.yaml", recipes.dump(single))
         run.write_meta({
             "difo_version": __version__, "git_revision": git_revision(), "command": command,
             "seed": seed, "device": device, "versions": package_versions(),
@@ -109,6 +126,69 @@ class RunDir(RunFiles):
             "host": socket.gethostname(), "pid": os.getpid(),
         })
         return run
+
+    @staticmethod
+    def _new_dir(folder: Path, name: str) -> Path:
+        """``folder/name``, or ``name-2``, ``name-3``, … when taken: ``mkdir`` either creates a
+        directory or fails, so two runs started in the same second never share one."""
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise write_error(folder, err) from None
+        for n in range(1, 1000):
+            path = folder / (name if n == 1 else f"{name}-{n}")
+            try:
+                path.mkdir()
+                return path
+            except FileExistsError:
+                continue
+            except OSError as err:
+                raise write_error(path, err) from None
+        raise RunError(f"{folder / name}: 999 runs started in the same second; remove some")
+
+    # ----------------------------------------------------------------- one writer
+
+    LOCK = ".lock"
+
+    def lock(self) -> None:
+        """Hold the run's lock while this process writes it (released when the process ends,
+        however it ends); a run another process is writing is a RunError naming that process."""
+        if self._lock is not None:
+            return
+        holder = f"pid {os.getpid()} on {socket.gethostname()} since {time.strftime('%Y-%m-%dT%H:%M:%S%z')}"
+        fd = try_lock(self.path / self.LOCK, holder)
+        if fd is None:
+            raise RunError(f"{self.path} is being written by {lock_holder(self.path / self.LOCK)}; "
+                           "wait for it to end, or stop it (then `difo train --resume` continues it)")
+        self._lock = fd
+
+    def unlock(self) -> None:
+        if self._lock is not None:
+            os.close(self._lock)
+            self._lock = None
+
+    def writer(self) -> str | None:
+        """Who is writing this run now (as its lock names them), or None when nobody is."""
+        return held_by(self.path / self.LOCK)
+
+    @classmethod
+    def being_written(cls, folder: Path, seed: int, but: Path | None = None) -> list[tuple[RunDir, str]]:
+        """The runs of ``seed`` in ``folder`` (a recipe's) that a process is writing now (other
+        than the run ``but``), each with who writes it."""
+        found = []
+        for meta in sorted(folder.glob("*/meta.json")) if folder.is_dir() else []:
+            run = cls(meta.parent)
+            if run.path == but:
+                continue
+            try:
+                if run.seed() != seed:
+                    continue
+            except RunError:
+                continue
+            holder = run.writer()
+            if holder is not None:
+                found.append((run, holder))
+        return found
 
     @classmethod
     def open(cls, path: Path) -> RunDir:
@@ -138,42 +218,64 @@ class RunDir(RunFiles):
         self.write_meta({**self.meta(), **changes})
 
     def finish(self, status: str) -> None:
-        if self._events is not None:
-            self._events.close()
-            self._events = None
-        self.update_meta(status=status, finished=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+        """Record how the run ended and let it go (its events flushed, its lock released).
+        Whatever fails here (a full disk) is raised after the lock is released."""
+        try:
+            if self._events is not None:
+                events, self._events = self._events, None
+                try:
+                    events.close()
+                except OSError as err:
+                    raise write_error(self.path / "tb", err) from None
+            self.update_meta(status=status, finished=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+        finally:
+            self.unlock()
 
     def append_metrics(self, row: dict[str, Any]) -> None:
-        with open(self.path / "metrics.jsonl", "a") as f:
-            f.write(json.dumps(row) + "\n")
+        append_line(self.path / "metrics.jsonl", json.dumps(row) + "\n")
         step = next(row[k] for k in PROGRESS_COLUMNS if k in row)
         self._tensorboard(int(step), {k: v for k, v in row.items() if k not in PROGRESS_COLUMNS})
 
     def append_eval(self, row: dict[str, Any]) -> None:
         path = self.path / "eval.csv"
-        new = not path.exists()
-        with open(path, "a", newline="") as f:
-            columns = [k for k in PROGRESS_COLUMNS if k in row][:1] + list(EVAL_COLUMNS)
-            writer = csv.DictWriter(f, fieldnames=columns)
-            if new:
-                writer.writeheader()
-            writer.writerow({k: row[k] for k in columns})
+        new = not path.exists() or path.stat().st_size == 0
+        text = io.StringIO(newline="")
+        columns = [k for k in PROGRESS_COLUMNS if k in row][:1] + list(EVAL_COLUMNS)
+        writer = csv.DictWriter(text, fieldnames=columns)
+        if new:
+            writer.writeheader()
+        writer.writerow({k: row[k] for k in columns})
+        append_line(path, text.getvalue())  # the header with the first row: a file is never only a header
         self._tensorboard(int(row[columns[0]]), {f"eval/{k}": row[k] for k in EVAL_COLUMNS})
 
     def log(self, message: str) -> None:
-        with open(self.path / "log.txt", "a") as f:
-            f.write(f"{time.strftime('%H:%M:%S')} {message}\n")
+        append_line(self.path / "log.txt", f"{time.strftime('%H:%M:%S')} {message}\n")
+
+    def log_quietly(self, message: str) -> None:
+        """:meth:`log`, where failing to would hide a more important error (a full disk)."""
+        with contextlib.suppress(WriteError):
+            self.log(message)
 
     def checkpoint_dir(self, name: str) -> Path:
         return self.path / "checkpoints" / name
 
     def save_checkpoint(self, name: str, state_dicts: dict[str, dict[str, Any]],
                         trainer_state: dict[str, Any]) -> None:
-        """``checkpoints/<name>/<key>.pt`` for each state dict, and ``trainer_state.json``."""
-        where = self.checkpoint_dir(name)
+        """``checkpoints/<name>/<key>.pt`` for each state dict, and ``trainer_state.json``,
+        swapped in as one directory: never a policy of one evaluation beside another's model."""
+        blobs = {}
         for key, state_dict in state_dicts.items():
-            atomic_torch_save(state_dict, where / f"{key}.pt")
-        atomic_write_text(where / "trainer_state.json", json.dumps(trainer_state, indent=2) + "\n")
+            buf = io.BytesIO()
+            torch.save(state_dict, buf)
+            blobs[f"{key}.pt"] = buf.getvalue()
+        blobs["trainer_state.json"] = (json.dumps(trainer_state, indent=2) + "\n").encode()
+
+        def write(tmp: Path) -> None:
+            tmp.mkdir(parents=True)
+            for filename, blob in blobs.items():
+                write_file(tmp / filename, blob)
+
+        atomic_dir(self.checkpoint_dir(name), write)
 
     def checkpoint_file(self, name: str, filename: str) -> Path:
         """An existing file of checkpoint ``name`` (best, last, at-<NN>pct), or a RunError saying
@@ -190,56 +292,73 @@ class RunDir(RunFiles):
     # ----------------------------------------------------------------- resume points
 
     RESUME = "resume"
+    PREVIOUS = "resume-previous"  # the resume point before the newest, kept whole beside it
+    DAMAGED = "resume-damaged"  # a newest resume point found damaged, set aside by a resume
 
     def save_resume_point(self, step: int, tensors: dict[str, Any], arrays: dict[str, np.ndarray],
                           state: dict[str, Any]) -> None:
         """``checkpoints/resume/``: everything a killed run needs to continue from ``step``,
-        with copies of the best/last checkpoints as they were then, swapped in as one directory
-        so a kill mid-write leaves the previous resume point whole."""
+        with copies of the best/last checkpoints as they were then, swapped in as one directory;
+        the one it replaces stays as ``checkpoints/resume-previous/``. So a kill or a full disk
+        mid-write leaves the previous resume point whole, and a newest one damaged later (a bad
+        disk, a truncating copy) still leaves one to resume from."""
 
         def write(tmp: Path) -> None:
             tmp.mkdir(parents=True)
             buf = io.BytesIO()
             torch.save(tensors, buf)
-            (tmp / "state.pt").write_bytes(buf.getvalue())
-            with open(tmp / "arrays.npz", "wb") as f:
-                np.savez(f, allow_pickle=False, **arrays)
+            write_file(tmp / "state.pt", buf.getvalue())
+            write_file(tmp / "arrays.npz", lambda f: np.savez(f, allow_pickle=False, **arrays))
             for name in ("best", "last"):
                 if self.checkpoint_dir(name).is_dir():
                     shutil.copytree(self.checkpoint_dir(name), tmp / name)
-            (tmp / "state.json").write_text(json.dumps({"step": step, **state}, indent=1) + "\n")
+            write_file(tmp / "state.json", (json.dumps({"step": step, **state}, indent=1) + "\n").encode())
 
-        atomic_dir(self.checkpoint_dir(self.RESUME), write)
+        atomic_dir(self.checkpoint_dir(self.RESUME), write, previous=self.checkpoint_dir(self.PREVIOUS))
 
     def has_resume_point(self) -> bool:
-        return (self.checkpoint_dir(self.RESUME) / "state.json").is_file()
+        return any(self.checkpoint_dir(n).is_dir() for n in (self.RESUME, self.PREVIOUS))
 
     def require_resume_point(self) -> None:
         if not self.has_resume_point():
             raise RunError(f"{self.path}: no resume point (checkpoints/resume/); the run stopped "
                            "before its first one (recipe key checkpoint.every); train it again")
 
-    def check_resume_point(self) -> None:
-        """Every file of the resume point readable (tensors loaded with ``weights_only``, the
-        arrays' zip checked entry by entry), before a resume writes anything."""
-        import zipfile
-
+    def check_resume_point(self) -> str | None:
+        """Choose the resume point to continue from, writing nothing: the newest whose every
+        file reads (tensors loaded with ``weights_only``, the arrays' zip checked entry by entry,
+        the best/last copies), else the one before it. Returns what was wrong with the newest
+        when it falls back (None when the newest is fine); a RunError when none is usable."""
         self.require_resume_point()
-        where = self.checkpoint_dir(self.RESUME)
-        state = read_json(where / "state.json")
-        if not isinstance(state, dict) or not isinstance(state.get("step"), int):
-            raise _damaged(where / "state.json", "no integer 'step'")
-        load_tensors(where / "state.pt")
-        try:
-            with zipfile.ZipFile(where / "arrays.npz") as z:
-                bad = z.testzip()
-        except (OSError, zipfile.BadZipFile, EOFError) as err:
-            raise _damaged(where / "arrays.npz", f"{type(err).__name__}: {err}") from None
-        if bad is not None:
-            raise _damaged(where / "arrays.npz", f"entry {bad} fails its checksum")
+        problems: list[tuple[Path, str]] = []
+        for name in (self.RESUME, self.PREVIOUS):
+            where = self.checkpoint_dir(name)
+            if not where.is_dir():
+                if name == self.RESUME:
+                    problems.append((where, "missing (the run was stopped while it was swapped in)"))
+                continue
+            found = _resume_point_problem(where)
+            if isinstance(found, tuple):
+                problems.append(found)
+                continue
+            self._resume_from = where
+            if not problems:
+                return None
+            bad, what = problems[0]
+            return (f"{bad}: {clip(what, 160)}; resuming from the resume point before it "
+                    f"({where}, at step {found:,})")
+        if len(problems) == 1:
+            raise _damaged(*problems[0])
+        raise RunError(f"{self.path}: no usable resume point: "
+                       + "; ".join(f"{bad}: {clip(what, 100)}" for bad, what in problems)
+                       + "; train it again (or restore checkpoints/ from a backup)")
 
     def load_resume_point(self) -> tuple[dict[str, Any], dict[str, np.ndarray], dict[str, Any]]:
-        self.require_resume_point()
+        if self._resume_from is None:
+            self.check_resume_point()
+        assert self._resume_from is not None
+        if self._resume_from.name == self.PREVIOUS:
+            self._set_aside_the_damaged_newest()
         where = self.checkpoint_dir(self.RESUME)
         tensors = load_tensors(where / "state.pt")
         try:
@@ -252,15 +371,36 @@ class RunDir(RunFiles):
             raise _damaged(where / "state.json", "no integer 'step'")
         return tensors, arrays, state
 
+    def _set_aside_the_damaged_newest(self) -> None:
+        """The usable previous resume point becomes the newest (the damaged one is kept as
+        ``resume-damaged/`` to look at), so that the next resume point keeps it as previous."""
+        newest, previous = self.checkpoint_dir(self.RESUME), self.checkpoint_dir(self.PREVIOUS)
+        damaged = self.checkpoint_dir(self.DAMAGED)
+        try:
+            if newest.exists():
+                if damaged.exists():
+                    shutil.rmtree(damaged)
+                os.replace(newest, damaged)
+            os.replace(previous, newest)
+        except OSError as err:
+            raise write_error(newest, err) from None
+        self._resume_from = newest
+
     def rewind(self, step: int, unit: str) -> None:
         """Forget what was recorded after ``step``: metrics and eval rows, TensorBoard events,
-        and best/last checkpoints newer than the resume point (restored from its copies)."""
+        and best/last checkpoints newer than the resume point (restored from its copies); and
+        the temporary files a killed write left."""
+        for leftover in [*self.path.glob(".tmp-*"), *(self.path / "checkpoints").glob(".tmp-*")]:
+            if leftover.is_dir():
+                shutil.rmtree(leftover, ignore_errors=True)
+            else:
+                leftover.unlink(missing_ok=True)
         rows = [r for r in self.metrics() if r.get(unit, 0) <= step]
         atomic_write_text(self.path / "metrics.jsonl", "".join(json.dumps(r) + "\n" for r in rows))
         eval_path = self.path / "eval.csv"
         if eval_path.exists():
             lines = eval_path.read_text().splitlines(keepends=True)
-            kept = [lines[0]] + [ln for ln in lines[1:] if float(ln.split(",", 1)[0]) <= step]
+            kept = lines[:1] + [ln for ln in lines[1:] if float(ln.split(",", 1)[0]) <= step]
             atomic_write_text(eval_path, "".join(kept))
         saved = self.checkpoint_dir(self.RESUME)
         for name in ("best", "last"):
@@ -269,3 +409,41 @@ class RunDir(RunFiles):
             elif self.checkpoint_dir(name).is_dir():
                 shutil.rmtree(self.checkpoint_dir(name))
         self._purge_step = step + 1
+
+
+def _resume_point_problem(where: Path) -> int | tuple[Path, str]:
+    """A resume point's step when every file of it reads and is what a resume point holds,
+    else (the file, what is wrong)."""
+    import zipfile
+
+    try:
+        state = json.loads((where / "state.json").read_bytes().decode("utf-8"))
+    except FileNotFoundError:
+        return where / "state.json", "missing: not a resume point"
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        return where / "state.json", f"not JSON: {err}"
+    if not isinstance(state, dict) or not isinstance(state.get("step"), int):
+        return where / "state.json", "no integer 'step'"
+    tensors: dict[Path, Any] = {}
+    for path in [where / "state.pt", *sorted(where.glob("best/*.pt")), *sorted(where.glob("last/*.pt"))]:
+        try:
+            tensors[path] = load_tensors(path)
+        except RunError as err:
+            return path, str(err).split(": ", 1)[-1].split("; restore it from", 1)[0]
+    for path in [*where.glob("best/*.json"), *where.glob("last/*.json")]:
+        try:
+            json.loads(path.read_bytes().decode("utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+            return path, f"not JSON: {err}"
+    try:
+        with zipfile.ZipFile(where / "arrays.npz") as z:
+            bad = z.testzip()
+    except (OSError, zipfile.BadZipFile, EOFError) as err:
+        return where / "arrays.npz", f"{type(err).__name__}: {err}"
+    if bad is not None:
+        return where / "arrays.npz", f"entry {bad} fails its checksum"
+    if "recorder" not in state:
+        return where / "state.json", "not a resume point's state (no 'recorder')"
+    if not (isinstance(tensors[where / "state.pt"], dict) and "rng" in tensors[where / "state.pt"]):
+        return where / "state.pt", "not a resume point's tensors (no 'rng')"
+    return int(state["step"])

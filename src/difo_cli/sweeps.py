@@ -11,7 +11,12 @@ run finished is skipped, one that was stopped continues from its resume point.
 from __future__ import annotations
 
 import itertools
+import os
 import re
+import socket
+import time
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -21,6 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from difo_cli import recipes
 from difo_cli.errors import RecipeError, RunError, clip, shorten
+from difo_cli.files import held_by, lock_holder, try_lock, write_error
 from difo_cli.recipes import Recipe
 from difo_cli.runs import RunDir
 
@@ -111,6 +117,47 @@ def plan(spec: SweepSpec, spec_path: Path, runs_root: Path, extra: tuple[str, ..
             else:
                 out.append(SweepPoint(recipe, seed, overrides, "train"))
     return out
+
+
+SWEEP_LOCK = ".sweep.lock"
+
+
+def check_not_swept(runs_root: Path, names: Iterable[str]) -> None:
+    """Refuse, writing nothing, when another sweep holds one of these grid points (see
+    :func:`hold`): the same spec started twice."""
+    for name in sorted(set(names)):
+        holder = held_by(runs_root / name / SWEEP_LOCK)
+        if holder is not None:
+            raise _swept(runs_root / name, holder)
+
+
+def _swept(folder: Path, holder: str) -> RunError:
+    return RunError(f"{folder} is being swept already, by {holder}; wait for that sweep to end or stop "
+                    "it, then run this one again (finished runs are skipped, stopped ones resume)")
+
+
+@contextmanager
+def hold(runs_root: Path, names: Iterable[str]) -> Iterator[None]:
+    """Hold ``<runs>/<name>/.sweep.lock`` of every grid point while the sweep runs (the locks
+    go when its process ends, however it ends), so that a second sweep of the same points, the
+    same spec started twice, is refused in one line instead of training them again beside it."""
+    held: list[int] = []
+    holder = f"pid {os.getpid()} on {socket.gethostname()} since {time.strftime('%Y-%m-%dT%H:%M:%S%z')}"
+    try:
+        for name in sorted(set(names)):
+            folder = runs_root / name
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except OSError as err:
+                raise write_error(folder, err) from None
+            fd = try_lock(folder / SWEEP_LOCK, holder)
+            if fd is None:
+                raise _swept(folder, lock_holder(folder / SWEEP_LOCK))
+            held.append(fd)
+        yield
+    finally:
+        for fd in held:
+            os.close(fd)
 
 
 def _runs_by_seed(folder: Path) -> dict[int, list[RunDir]]:

@@ -15,6 +15,7 @@ import typer.core
 
 from difo_cli.cli.render import err_console, print_problem
 from difo_cli.errors import DifoError, clip
+from difo_cli.stopping import RunStopped
 
 
 def _click_exceptions() -> Any:
@@ -84,14 +85,18 @@ def _write_crash_log(err: BaseException) -> Path | None:
 
 @contextmanager
 def user_errors() -> Iterator[None]:
-    """Render a DifoError (bad input) as one line and exit 2. Anything else is a bug: one line
-    that says so, with the traceback in a log file whose path it prints, and exit 1."""
+    """Render a DifoError (bad input, a full disk) as one line and exit 2, and a run stopped by
+    a signal as one line saying how to continue it, exit 128 + the signal. Anything else is a
+    bug: one line that says so, with the traceback in a log file whose path it prints, and exit 1."""
     exc = _click_exceptions()
     try:
         yield
     except DifoError as err:
         print_problem("error", str(err))
         raise typer.Exit(2) from None
+    except RunStopped as stop:
+        print_problem("stopped", stop.message, colour="yellow")
+        raise typer.Exit(stop.exit_code) from None
     except (typer.Exit, typer.Abort, exc.ClickException):
         raise
     except Exception as err:

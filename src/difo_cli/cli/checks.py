@@ -63,10 +63,36 @@ def check_out(option: str, path: Path) -> None:
             break
 
 
-def check_root(option: str, path: Path) -> None:
-    """``--runs``/``--datasets`` must be a folder (or not exist yet), not a file."""
+def check_root(option: str, path: Path, write: bool = True) -> None:
+    """``--runs``/``--datasets`` must be a folder (or not exist yet), not a file, and, where the
+    command writes there (``write``), one this process can create and write in: tried for real
+    (root passes every permission check, a read-only mount fails none), leaving nothing behind."""
     if path.exists() and not path.is_dir():
         raise DifoError(f"{option} {path}: is a file, not a folder; point it at a folder")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise DifoError(f"{option} {path}: {parent} is a file, not a folder; choose another path")
+            break
+    if not write:
+        return
+    import tempfile
+
+    made = [p for p in (path, *path.parents) if not p.exists()]
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as err:
+        raise DifoError(f"{option} {path}: cannot {'create' if made else 'write in'} it "
+                        f"({err.strerror or type(err).__name__}); point it at a folder you can write in"
+                        ) from None
+    finally:
+        for p in made:  # the probe leaves nothing: a refused command leaves no empty folders
+            try:
+                p.rmdir()
+            except OSError:
+                break
 
 
 def check_launcher(launcher: str, address: str | None) -> None:

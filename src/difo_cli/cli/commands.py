@@ -121,8 +121,8 @@ def train(
 ) -> None:
     """Train a recipe for one or more seeds; each seed gets its own run directory."""
     with user_errors():
-        check_root("--runs", runs)
-        check_root("--datasets", datasets)
+        check_root("--runs", runs, write=resume is None)  # a resumed run is written where it is
+        check_root("--datasets", datasets, write=collect_missing)
         check_range("--jobs", jobs, 1, what="seeds trained at once")
         check_launcher(launcher, address)
         if resume is not None:
@@ -157,8 +157,8 @@ def sweep(
     with user_errors():
         check_launcher(launcher, address)
         check_range("--jobs", jobs, 1, what="runs at once")
-        check_root("--runs", runs)
-        check_root("--datasets", datasets)
+        check_root("--runs", runs, write=not dry_run)
+        check_root("--datasets", datasets, write=False)
         where = training.Where(runs, datasets, command_line(ctx), launcher, address, jobs)
         training.run_sweep(spec_path, set_ or [], dry_run, where)
 
@@ -215,7 +215,7 @@ def generate(
 ) -> None:
     """Sample next states from a DIFO run's diffusion model; save arrays and a figure."""
     with user_errors():
-        from difo_cli.plots import plot_generated
+        from difo_cli.analysis.plots import plot_generated
         from difo_cli.runs import RunDir
         from difo_cli.workflows.analysis import generate_from_run
 
@@ -251,18 +251,38 @@ def plot(
         help="A reference level drawn in every panel and listed in the table, in the metric's units "
              "(success as a fraction), e.g. --level random=0.05; repeat it. 'expert' replaces the "
              "demos' level. A folder given that holds a levels.yaml adds its levels.")] = None,
+    paper: Annotated[bool, typer.Option(
+        "--paper", help="Also draw the paper's curve of each method a panel shows (its mean dashed, "
+                        "its band of ± 1 std over 5 seeds light, in the curve's colour; Fig. 3/4), "
+                        "over the panel's x range.")] = False,
 ) -> None:
     """Learning curves (Fig. 3/4 layout): one panel per task, mean ± std over seeds per recipe,
     the expert dashed; plus a table of final values (the headline) and oracle best values (max
     over time, chosen by the ground-truth metric)."""
     with user_errors():
-        from difo_cli import levels
-        from difo_cli.curves import Metric, Source
+        from difo_cli.analysis import levels
+        from difo_cli.analysis.curves import Metric, Source
 
         check_plot_choices(metric, curve)
         check_out("--out", out)
         results.plot_runs(runs_or_globs, cast("Metric", metric), out, panels, label, cast("Source", curve),
-                          levels.from_options(level or []))
+                          levels.from_options(level or []), paper)
+
+
+@app.command()
+def report(
+    ctx: typer.Context,
+    runs_or_globs: Annotated[list[str], typer.Argument(
+        metavar="RUNS...", help="Run directories, folders of runs, or glob patterns.")],
+    out: Annotated[Path, typer.Option(help=(
+        "Folder to write: a new one, or a report written before (replaced whole).")
+    )] = Path("plots/report"),
+) -> None:
+    """A reproduction report from run files: per task the curves beside the paper's, a table at
+    the budget each recipe reached with the paper's band at the same env steps and a computed
+    verdict, the levels, the declared departures and each run's provenance; an index and a CSV."""
+    with user_errors():
+        results.report_runs(runs_or_globs, out, command_line(ctx))
 
 
 @app.command(name="plot-reward")
@@ -280,7 +300,7 @@ def plot_reward(
 ) -> None:
     """Fig. 6: expert pairs, generated pairs and each run's learned reward over (s, s')."""
     with user_errors():
-        from difo_cli.plots import plot_reward as draw
+        from difo_cli.analysis.plots import plot_reward as draw
         from difo_cli.runs import RunDir
         from difo_cli.workflows.analysis import check_reward_run, reward_landscape
 

@@ -34,7 +34,7 @@ def command_line(ctx: typer.Context) -> str:
         if source is None or source.name != "COMMANDLINE":
             continue
         if param.param_type_name == "argument":
-            words.append(str(value))
+            words += [str(v) for v in value] if isinstance(value, list | tuple) else [str(value)]
         elif isinstance(value, bool):
             words.append(param.opts[0] if value else (param.secondary_opts or [param.opts[0]])[0])
         else:

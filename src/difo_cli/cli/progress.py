@@ -13,8 +13,8 @@ from rich.progress import BarColumn, TaskID, TextColumn, TimeElapsedColumn, Time
 from rich.progress import Progress as ProgressBar
 from rich.table import Table
 
+from difo_cli.analysis.text import success_or_return
 from difo_cli.cli.render import console, table
-from difo_cli.text import success_or_return
 
 if TYPE_CHECKING:
     from difo_cli.envs.experts.trained import TrainingProgress

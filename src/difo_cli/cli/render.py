@@ -12,7 +12,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from difo_cli.text import mean_std, metric_text
+from difo_cli.analysis.text import mean_std, metric_text
 
 if TYPE_CHECKING:
     from difo_cli.envs.collect import CollectResult

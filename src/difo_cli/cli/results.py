@@ -1,18 +1,19 @@
 """What the commands that read finished runs orchestrate: ``difo runs`` (a listing),
-``difo eval`` (reload and evaluate) and ``difo plot`` (learning curves from run files)."""
+``difo eval`` (reload and evaluate), ``difo plot`` (learning curves from run files) and
+``difo report`` (the same runs against the paper)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from difo_cli.analysis.text import success_or_return
 from difo_cli.cli.render import console, print_problem, print_results, print_table, table
 from difo_cli.errors import DifoError
-from difo_cli.text import success_or_return
 
 if TYPE_CHECKING:
-    from difo_cli.curves import Metric, Source
-    from difo_cli.levels import Levels
+    from difo_cli.analysis.curves import Metric, Source
+    from difo_cli.analysis.levels import Levels
     from difo_cli.recipes import Recipe
     from difo_cli.runs import RunDir
 
@@ -83,23 +84,30 @@ def evaluate_runs(run_dir: Path, episodes: int, checkpoint: str, deterministic: 
     print_results(results, f"evaluation of '{checkpoint}' checkpoints, {actions} actions")
 
 
-def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label: str | None,
-              curve: Source, levels: Levels) -> None:
-    """Learning curves of the runs the patterns name, with ``levels`` over those of any
-    ``levels.yaml`` in a folder given; writes the figure and its summary table beside ``out``."""
+def _paths(patterns: list[str]) -> list[Path]:
+    """The paths that glob patterns name (a pattern that matches nothing: itself, so that the
+    error names it)."""
     import glob
 
-    from difo_cli import levels as reference
-    from difo_cli.curves import collect_curves, summary_table
-    from difo_cli.files import atomic_write_bytes
-    from difo_cli.plots import plot_learning_curves
-    from difo_cli.rundata import find_runs
+    return [Path(p) for pattern in patterns for p in (sorted(glob.glob(pattern)) or [pattern])]
 
-    paths = [Path(p) for pattern in patterns for p in (sorted(glob.glob(pattern)) or [pattern])]
+
+def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label: str | None,
+              curve: Source, levels: Levels, paper: bool) -> None:
+    """Learning curves of the runs the patterns name, with ``levels`` over those of any
+    ``levels.yaml`` in a folder given (and the paper's curves with ``paper``); writes the figure
+    and its summary table beside ``out``."""
+    from difo_cli.analysis import levels as reference
+    from difo_cli.analysis.curves import collect_curves, paper_of, summary_table
+    from difo_cli.analysis.plots import plot_learning_curves
+    from difo_cli.analysis.rundata import find_runs
+    from difo_cli.files import atomic_write_bytes
+
+    paths = _paths(patterns)
     runs = {run.path.resolve(): run for p in paths for run in find_runs(p)}
     from_files, files = reference.beside([p for p in paths if p.is_dir()])
     curves = collect_curves(list(runs.values()), metric, panels, label, curve, from_files.then(levels))
-    titles = plot_learning_curves(curves, out, "" if panels == "task" else f"{panels} = ")
+    titles = plot_learning_curves(curves, out, "" if panels == "task" else f"{panels} = ", paper)
     markdown, table_csv = summary_table(curves)
     atomic_write_bytes(out.with_suffix(".md"), markdown.encode())
     atomic_write_bytes(out.with_suffix(".csv"), table_csv.encode())
@@ -116,4 +124,24 @@ def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label
                           highlight=False, soft_wrap=True)
     for path in files:
         console.print(f"levels from {path}", highlight=False, soft_wrap=True)
+    for c in curves if paper else []:
+        match = paper_of(c)
+        console.print(f"{c.panel} / {c.label}: " + (f"the paper's curve from {match.curve.source}"
+                      if match.curve else match.note), highlight=False, soft_wrap=True)
     console.print(f"{len(runs)} runs, panels: {', '.join(titles)} → {out}.png, .pdf, .md, .csv")
+
+
+def report_runs(patterns: list[str], out: Path, command: str) -> None:
+    """The reproduction report of the runs the patterns name, written to the folder ``out``;
+    prints the index's verdicts."""
+    from difo_cli.analysis.report import INDEX, build_report, check_folder, write_report
+
+    check_folder(out)  # refused before any run is read
+    files, rows = build_report(_paths(patterns), out, command)
+    write_report(out, files)
+    for row in rows:
+        verdict = row.outcome + (f" ({row.note})" if row.note and row.outcome != "no paper curve" else "")
+        console.print(f"{row.task} / {row.curve.label}: {verdict}", highlight=False, soft_wrap=True)
+    tasks = sorted({row.task for row in rows})
+    console.print(f"{len(rows)} rows, {len(tasks)} tasks → {out / INDEX}, a page and a figure per task, "
+                  f"{out / 'report.csv'}", highlight=False, soft_wrap=True)

@@ -1,9 +1,12 @@
 """What ``difo train`` and ``difo sweep`` orchestrate: load and check the recipes, then train
-in this process (one job) or on a launcher (several), and report the final evaluations."""
+in this process (one job) or on a launcher (several), and report the final evaluations.
+
+SIGTERM and Ctrl-C stop training with a resume point (:mod:`difo_cli.stopping`); the command
+then prints one line per stopped run saying how to continue it, and exits 128 + the signal."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +22,8 @@ if TYPE_CHECKING:
     from difo_cli import launch
     from difo_cli.launch import SeedOutcome
     from difo_cli.recipes import Recipe
+    from difo_cli.runs import RunDir
+    from difo_cli.sweeps import SweepPoint
 
 
 @dataclass(frozen=True)
@@ -51,11 +56,14 @@ def check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> None:
 def resume_run(run_dir: Path, datasets: Path, command: str) -> None:
     """Continue a stopped run here, behind a progress bar."""
     from difo_cli.runs import RunDir
+    from difo_cli.stopping import stop_on_signals
     from difo_cli.workflows.training import resume
 
     run = RunDir.open(run_dir)
-    with training_bar(f"resume seed {run.meta().get('seed')}", run.recipe().budget.total) as show:
-        result = resume(run, datasets, command, show)
+    with stop_on_signals(), training_bar(f"resume seed {run.meta().get('seed')}",
+                                         run.recipe().budget.total) as show:
+        result = resume(run, datasets, command, show,
+                        on_notice=lambda line: print_problem("note", line, colour="yellow"))
     print_results([(run.meta().get("seed", "?"), run, result)], "final evaluation")
 
 
@@ -76,6 +84,8 @@ def train_recipe(recipe_path: Path, sets: list[str], seeds: int | None, start_se
     if workers == 1 and where.launcher == "local":
         _train_in_process(recipe, seed_list, where)
         return
+    for s in seed_list:
+        _note_other_writers(where.runs / recipe.name, s)
     threads = launch.threads_per_job(workers)
     seed_jobs = [launch.SeedJob(recipe, s, where.runs.resolve(), where.datasets.resolve(), where.command,
                                 threads) for s in seed_list]
@@ -85,15 +95,41 @@ def train_recipe(recipe_path: Path, sets: list[str], seeds: int | None, start_se
     _print_outcomes(_run_jobs(seed_jobs, [f"seed {s}" for s in seed_list], workers, where))
 
 
+def _note_other_writers(folder: Path, seed: int, but: Path | None = None) -> None:
+    """Say so when another process is training the same recipe and seed: each run has its own
+    directory, but it may be the same command started twice."""
+    from difo_cli.runs import RunDir
+
+    for other, holder in RunDir.being_written(folder, seed, but):
+        print_problem("note", f"seed {seed} of {folder.name} is being trained already, by {holder}, in "
+                      f"{other.path}; this one writes its own run directory", colour="yellow")
+
+
+def _noting_other_writers(seed: int) -> Callable[[RunDir], None]:
+    """What ``train`` calls once the run exists: two runs started at once both see each other."""
+
+    def note(run: RunDir) -> None:
+        _note_other_writers(run.path.parent, seed, run.path)
+
+    return note
+
+
 def _train_in_process(recipe: Recipe, seed_list: list[int], where: Where) -> None:
+    from difo_cli.stopping import at_safe_point, requested, stop_on_signals
     from difo_cli.workflows.training import train as train_one
 
     results = []
-    for s in seed_list:
-        with training_bar(f"seed {s}", recipe.budget.total) as show:
-            run, result = train_one(recipe, s, where.runs, where.datasets, where.command, show)
-        console.print(f"seed {s}: {run.path}")
-        results.append((s, run, result))
+    with stop_on_signals():
+        for s in seed_list:
+            if requested() is not None:  # between two seeds: the next does not start
+                stop = at_safe_point(None)
+                stop.message = f"before seed {s} started (those before it finished); train it with --seed {s}"
+                raise stop
+            with training_bar(f"seed {s}", recipe.budget.total) as show:
+                run, result = train_one(recipe, s, where.runs, where.datasets, where.command, show,
+                                        on_run_created=_noting_other_writers(s))
+            console.print(f"seed {s}: {run.path}")
+            results.append((s, run, result))
     print_results(results, "final evaluation")
 
 
@@ -120,33 +156,54 @@ def _run_jobs(jobs: list[launch.SeedJob], labels: list[str], workers: int, where
 
 
 def _print_outcomes(outcomes: Sequence[SeedOutcome], labels: Sequence[str] | None = None) -> None:
-    """The final-evaluation table, then one line per failed job with its log; exit 1 if any failed."""
+    """The final-evaluation table, then one line per failed job with its log and one per stopped
+    job saying how to continue it; exit 128 + the signal when the launcher was stopped by one,
+    else 1 if any failed or stopped."""
     from difo_cli.runs import RunDir
 
     names = list(labels) if labels is not None else [str(o.seed) for o in outcomes]
     done = [(name, RunDir(o.run_path), o.result) for name, o in zip(names, outcomes, strict=True)
-            if o.error is None and o.run_path is not None and o.result is not None]
+            if o.error is None and o.stopped is None and o.run_path is not None and o.result is not None]
     if done:
         print_results(done, "final evaluation")
     failed = [(name, o) for name, o in zip(names, outcomes, strict=True) if o.error is not None]
     for name, o in failed:
         print_problem(f"seed {name} failed" if labels is None else f"{name} failed",
                       f"{o.error} (log: {o.log_path})")
-    if failed:
+    stopped = [(name, o) for name, o in zip(names, outcomes, strict=True) if o.stopped is not None]
+    for name, o in stopped:
+        print_problem(f"seed {name} stopped" if labels is None else f"{name} stopped", o.stopped or "",
+                      colour="yellow")
+    signals = [o.signum for _, o in stopped if o.signum]
+    if signals:
+        raise typer.Exit(128 + signals[0])
+    if failed or stopped:
         raise typer.Exit(1)
 
 
 def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where) -> None:
     """Plan the sweep, print the plan, and (unless ``dry_run``) run what is not finished."""
-    from difo_cli import launch
-    from difo_cli.sweeps import load_spec, plan
+    from difo_cli.sweeps import check_not_swept, grid_points, hold, load_spec, plan
 
     spec = load_spec(spec_path)
+    if not dry_run:
+        check_not_swept(where.runs, [r.name for r, _ in grid_points(spec, spec_path, tuple(sets))])
     points = plan(spec, spec_path, where.runs, tuple(sets))
     todo = [pt for pt in points if pt.action != "skip"]
-    if not dry_run:  # a dry run may plan a sweep whose demos are still to be collected
-        check_before_launch([pt.recipe for pt in todo], where.datasets)
-    listing = table("run", "seed", "overrides", "action", wrap=("overrides",), title=f"sweep {spec.name}")
+    if dry_run:  # a dry run may plan a sweep whose demos are still to be collected
+        _print_plan(spec.name, points, todo)
+        return
+    check_before_launch([pt.recipe for pt in todo], where.datasets)
+    with hold(where.runs, [pt.recipe.name for pt in points]):  # a second sweep of them is refused
+        points = plan(spec, spec_path, where.runs, tuple(sets))  # as it is, now that no other sweep runs
+        todo = [pt for pt in points if pt.action != "skip"]
+        _print_plan(spec.name, points, todo)
+        if todo:
+            _sweep(points, todo, where)
+
+
+def _print_plan(name: str, points: Sequence[SweepPoint], todo: Sequence[SweepPoint]) -> None:
+    listing = table("run", "seed", "overrides", "action", wrap=("overrides",), title=f"sweep {name}")
     for pt in points:
         listing.add_row(pt.recipe.name, str(pt.seed), " ".join(pt.overrides) or "–",
                         pt.action + (f" ({pt.run})" if pt.run else ""))
@@ -154,13 +211,23 @@ def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where) -> 
     console.print(f"{len(points)} runs: {len(todo)} to run "
                   f"({sum(pt.action == 'resume' for pt in todo)} resumed), "
                   f"{len(points) - len(todo)} finished already")
-    if dry_run or not todo:
-        return
+
+
+def _sweep(points: Sequence[SweepPoint], todo: Sequence[SweepPoint], where: Where) -> None:
+    """Run the sweep's points that are not finished, on the launcher."""
+    from difo_cli import launch
+
     workers = min(where.jobs or launch.default_jobs(len(todo)), len(todo))
     threads = launch.threads_per_job(workers)
     seed_jobs = [launch.SeedJob(pt.recipe, pt.seed, where.runs.resolve(), where.datasets.resolve(),
                                 where.command, threads, pt.run and pt.run.resolve()) for pt in todo]
     labels = [f"{pt.recipe.name} s{pt.seed}" for pt in todo]
-    _print_outcomes(_run_jobs(seed_jobs, labels, workers, where), labels)
+    try:
+        _print_outcomes(_run_jobs(seed_jobs, labels, workers, where), labels)
+    except typer.Exit as stop:
+        if stop.exit_code > 128:
+            console.print(f"continue the sweep: {where.command} (finished runs are skipped, stopped "
+                          "ones resume)", highlight=False, soft_wrap=True)
+        raise
     names = sorted({pt.recipe.name for pt in points})
     console.print("plot it: difo plot " + " ".join(str(where.runs / n) for n in names))

@@ -14,6 +14,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 from torch import nn
 
+from difo_cli import stopping
 from difo_cli.methods.context import Progress, ResumePoint, TrainContext
 from difo_cli.methods.resume import restore_rng, rng_state
 from difo_cli.rl.agents import derived_seed, make_vec_env
@@ -68,6 +69,7 @@ class Recorder:
         self.next_eval = self.schedule.eval_every
         self.next_checkpoint = self.schedule.checkpoint_every
         self.fractions_kept: list[float] = []
+        self.last_resume_step = -1
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.start
@@ -92,11 +94,22 @@ class Recorder:
         self.report(steps, *trainer.train_stats())
 
     def checkpoint_if_due(self, steps: int, trainer: Recorded) -> None:
-        if steps < self.next_checkpoint:
-            return
-        while self.next_checkpoint <= steps:
-            self.next_checkpoint += self.schedule.checkpoint_every
-        self.save_resume_point(steps, trainer.resume_point())
+        """At a safe point (a resume point taken here is complete): one when the schedule says,
+        or when the process was asked to stop (see :mod:`difo_cli.stopping`), then the stop."""
+        if steps >= self.next_checkpoint:
+            while self.next_checkpoint <= steps:
+                self.next_checkpoint += self.schedule.checkpoint_every
+            self.save_resume_point(steps, trainer.resume_point())
+        if stopping.requested() is not None:
+            self.stop(steps, trainer)
+
+    def stop(self, steps: int, trainer: Recorded) -> None:
+        """Stop at this safe point: a resume point here (off the schedule, which it leaves as it
+        was, so the resumed run keeps the same schedule), then :class:`stopping.RunStopped`.
+        Before the first step there is nothing to keep."""
+        if steps > 0 and self.sink is not None and self.last_resume_step != steps:
+            self.save_resume_point(steps, trainer.resume_point())
+        raise stopping.at_safe_point(steps if self.last_resume_step == steps else None)
 
     def finish(self, steps: int, trainer: Recorded) -> EvalResult:
         """The last metrics row and evaluation, unless the last round already wrote them."""
@@ -122,6 +135,7 @@ class Recorder:
             return
         self.sink.save_resume_point(steps, {**point.tensors, "rng": rng_state()}, point.arrays,
                                     {"recorder": self.state(), **point.state})
+        self.last_resume_step = steps
         self.sink.log(f"resume point at {steps} {self.unit}")
 
     def load_resume_point(self) -> ResumePoint:

@@ -12,12 +12,13 @@ import torch
 
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec
-from difo_cli.errors import RunError
+from difo_cli.errors import RunError, WriteError
 from difo_cli.methods.context import Precision, ProgressFn, RunSink, Schedule, TrainContext, Trainer
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 from difo_cli.rl.evaluation import EvalResult
 from difo_cli.runs import RunDir, resolve_device, seed_everything
+from difo_cli.stopping import RunStopped
 from difo_cli.workflows.inputs import load_task_demos
 
 
@@ -69,17 +70,43 @@ def _prepare(recipe: Recipe) -> str:
     return device
 
 
-def _run_trainer(run: RunDir, learn: Callable[[], EvalResult], trainer: Trainer) -> EvalResult:
-    """Train; the run directory records the outcome, failures too."""
+def _record_failure(run: RunDir, err: BaseException) -> None:
+    """Record in the run how it ended (``stopped`` on a signal, else ``failed``), as far as the
+    disk allows: the error itself is what the caller raises. A stop or a write error gets the
+    line to print, with what to do next."""
+    resume = f"`difo train --resume {run.path}`"
+    if isinstance(err, RunStopped):
+        if err.step is not None:
+            err.message = (f"{run.path} by {err.signal_name} at step {err.step:,}, resume point written "
+                           f"there; continue with {resume}")
+        else:
+            err.message = (f"{run.path} by {err.signal_name} ({err.why}), no new resume point; "
+                           + (f"continue from the last one with {resume}" if run.has_resume_point()
+                              else "it had none yet: train it again"))
+        run.log_quietly(err.message)
+    else:
+        run.log_quietly(f"failed: {type(err).__name__}: {err}")
     try:
-        result = learn()
+        run.finish("stopped" if isinstance(err, RunStopped) else "failed")
+    except (WriteError, RunStopped):
+        run.unlock()
+
+
+def _run_trainer(run: RunDir, learn: Callable[[], EvalResult], trainer: Trainer) -> EvalResult:
+    """Train; the run directory records the outcome, failures and stops too. A file that
+    cannot be written (a full disk) is a WriteError that says how to continue."""
+    try:
+        try:
+            result = learn()
+        finally:
+            trainer.close()
+        run.finish("finished")
+    except WriteError as err:
+        _record_failure(run, err)
+        raise WriteError(f"{err}; make room, then `difo train --resume {run.path}`") from None
     except BaseException as err:
-        run.log(f"failed: {type(err).__name__}: {err}")
-        run.finish("failed")
+        _record_failure(run, err)
         raise
-    finally:
-        trainer.close()
-    run.finish("finished")
     return result
 
 
@@ -101,28 +128,46 @@ def train(
         seed_everything(seed)
         trainer = make_trainer(recipe, task, demos, seed, device, run, progress, precision)
     except BaseException as err:
-        run.log(f"failed: {type(err).__name__}: {err}")
-        run.finish("failed")
+        _record_failure(run, err)
         raise
     return run, _run_trainer(run, trainer.learn, trainer)
 
 
-def resume(run: RunDir, datasets_root: Path, command: str,
-           progress: ProgressFn | None = None) -> EvalResult:
-    """Continue a stopped (killed) or failed run from its last resume point, in place."""
+def _check_resumable(run: RunDir) -> None:
     status = run.status()
     if status in ("running", "finished"):
         why = "is still running" if status == "running" else "has finished"
         raise RunError(f"{run.path} {why}; --resume continues a stopped or failed run")
-    run.check_resume_point()
+
+
+def resume(run: RunDir, datasets_root: Path, command: str, progress: ProgressFn | None = None,
+           on_notice: Callable[[str], None] | None = None) -> EvalResult:
+    """Continue a stopped (killed) or failed run from its last usable resume point, in place;
+    ``on_notice`` hears when that is not the newest (damaged), and why."""
+    _check_resumable(run)
+    notice = run.check_resume_point()  # everything checked before anything is written
     recipe, meta, seed = run.recipe(), run.meta(), run.seed()
     device = _prepare(recipe)
     task, demos = load_task_demos(recipe, datasets_root)
-    recorded = meta.get("precision")  # what the run trained with, whatever this device would pick
-    precision = (recorded if recorded in ("fp32", "bf16")
-                 else resolve_precision(recipe.precision, device, task))
-    trainer = make_trainer(recipe, task, demos, seed, device, run, progress, precision)
-    run.update_meta(status="running", finished=None, host=socket.gethostname(), pid=os.getpid(),
-                    resumed=[*meta.get("resumed", []), {"command": command,
-                                                        "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}])
+    run.lock()  # from here on this process writes the run, and no other
+    trainer: Trainer | None = None
+    try:
+        _check_resumable(run)  # what another process may have done before we held the lock
+        meta = run.meta()
+        recorded = meta.get("precision")  # what the run trained with, whatever this device would pick
+        precision = (recorded if recorded in ("fp32", "bf16")
+                     else resolve_precision(recipe.precision, device, task))
+        trainer = make_trainer(recipe, task, demos, seed, device, run, progress, precision)
+        if notice is not None:
+            run.log(notice)
+            if on_notice is not None:
+                on_notice(notice)
+        run.update_meta(status="running", finished=None, host=socket.gethostname(), pid=os.getpid(),
+                        resumed=[*meta.get("resumed", []), {"command": command,
+                                                            "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}])
+    except BaseException:
+        if trainer is not None:
+            trainer.close()
+        run.unlock()
+        raise
     return _run_trainer(run, lambda: trainer.learn(resume=True), trainer)

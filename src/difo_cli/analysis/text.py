@@ -28,3 +28,17 @@ def success_or_return(success: float, return_mean: float, padded: bool = False) 
     if not math.isnan(success):
         return f"success {success:{'5' if padded else ''}.1%}"
     return f"return {return_mean:{'8' if padded else ''}.3f}"
+
+
+def number(value: float, percent: bool) -> str:
+    """A report's value: a success rate to 0.1% (``12.6%``), a return to 0.1 (``-44.2``)."""
+    return f"{value:.1%}" if percent else f"{value:,.1f}"
+
+
+def steps_text(steps: float) -> str:
+    """A budget in three significant digits: ``300k``, ``106k``, ``1.5M`` (``300,032`` env steps
+    read as the 300k budget they are)."""
+    for scale, suffix in ((1e6, "M"), (1e3, "k")):
+        if abs(steps) >= scale:
+            return f"{steps / scale:.3g}{suffix}"
+    return f"{steps:g}"

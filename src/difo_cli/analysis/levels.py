@@ -116,3 +116,16 @@ def beside(folders: list[Path]) -> tuple[Levels, list[Path]]:
     for path in files:
         levels = levels.then(from_file(path))
     return levels, files
+
+
+def along(run: Path, roots: list[Path]) -> tuple[Levels, list[Path]]:
+    """The levels of every ``levels.yaml`` from the folder given (one of ``roots``) that holds
+    ``run`` down to the folder the run is in, nearer files winning, and the files read: each
+    task's folder of committed results keeps its own levels."""
+    folders = [run.parent]
+    for root in roots:
+        if run.parent.is_relative_to(root):
+            parts = run.parent.relative_to(root).parts
+            folders = [root.joinpath(*parts[:i]) for i in range(len(parts) + 1)]
+            break
+    return beside(folders)

@@ -1,7 +1,7 @@
 """Learning curves from run directories: every seed's values grouped by task and recipe, on a
 common step grid, with final and (oracle) best values and the expert's level from the demos'
-metadata and any reference levels given (:mod:`difo_cli.levels`). Reads run files as plain data
-(:mod:`difo_cli.rundata`) and imports no training code, so runs of any age plot.
+metadata and any reference levels given (:mod:`difo_cli.analysis.levels`). Reads run files as plain data
+(:mod:`difo_cli.analysis.rundata`) and imports no training code, so runs of any age plot.
 
 Two sources (``curve``):
 
@@ -28,10 +28,11 @@ from typing import Any, Literal, Protocol
 
 import numpy as np
 
+from difo_cli.analysis import paper
+from difo_cli.analysis.levels import Levels
+from difo_cli.analysis.rundata import RunFiles
+from difo_cli.analysis.text import mean_std, metric_text
 from difo_cli.errors import RunError
-from difo_cli.levels import Levels
-from difo_cli.rundata import RunFiles
-from difo_cli.text import mean_std, metric_text
 
 Metric = Literal["auto", "success", "return"]
 Source = Literal["train", "eval"]
@@ -69,6 +70,19 @@ class Curve:
     levels: dict[str, float]
     source: str = "eval"
     fallback: bool = False
+    identity: Identity = (None, None, None)
+
+    @property
+    def task(self) -> str | None:
+        return self.identity[0]
+
+    @property
+    def method(self) -> str | None:
+        return self.identity[1]
+
+    @property
+    def demos(self) -> int | None:
+        return self.identity[2]
 
     @property
     def n_seeds(self) -> int:
@@ -81,6 +95,9 @@ class Curve:
 
 # One run's points: (step, success, return) rows, NaN where a value is not recorded.
 Points = list[tuple[float, float, float]]
+# What a curve's runs share, for finding the paper's curve: task, method name, number of demos
+# (None where its runs differ or do not say).
+Identity = tuple[str | None, str | None, int | None]
 
 
 def _natural(key: tuple[str, str]) -> tuple[Any, ...]:
@@ -88,7 +105,7 @@ def _natural(key: tuple[str, str]) -> tuple[Any, ...]:
     return tuple((0, float(k), "") if re.fullmatch(r"-?[0-9.]+", k) else (1, 0.0, k) for k in key)
 
 
-def _label(recipe_name: str, task: str) -> str:
+def recipe_label(recipe_name: str, task: str) -> str:
     """``pointmaze-difo`` → ``difo``; ``antmaze-difo-25`` → ``difo-25``."""
     return recipe_name[len(task) + 1:] if recipe_name.startswith(f"{task}-") else recipe_name
 
@@ -123,6 +140,33 @@ def _expert_level(run: RunFiles, metric: str) -> float | None:
         return None
     value = demos.get("measured_success" if metric == "success" else "measured_return")
     return float(value) if isinstance(value, int | float) else None
+
+
+def identity(run: RunFiles) -> Identity:
+    """The run's task, method and number of demos (meta.json's count, else the recipe's)."""
+    recipe = run.recipe_data()
+    method = recipe.get("method")
+    demos = [d.get("n_trajectories") for d in (run.meta().get("demos"), recipe.get("demos"))
+             if isinstance(d, dict) and isinstance(d.get("n_trajectories"), int)]
+    return (str(recipe["task"]) if "task" in recipe else None,
+            str(method["name"]) if isinstance(method, dict) and "name" in method else None,
+            demos[0] if demos else None)
+
+
+def _common(runs: list[RunFiles]) -> Identity:
+    found = [identity(run) for run in runs]
+    return tuple(v[0] if len(set(v)) == 1 else None for v in zip(*found, strict=True))  # type: ignore[return-value]
+
+
+def paper_of(curve: Curve) -> paper.Match:
+    """The paper's curve for ``curve`` (its task, method and number of demos), or why none."""
+    if curve.task is None or curve.method is None:
+        return paper.Match(None, f"no paper curve for {curve.label}: its runs differ in task or method")
+    match = paper.find(curve.task, curve.method, curve.demos)
+    if match.curve is not None and match.curve.metric != curve.metric:
+        return paper.Match(None, f"no paper curve for {curve.label}'s {curve.metric}: the paper draws "
+                                 f"{curve.task}'s {match.curve.metric}")
+    return match
 
 
 def recipe_value(recipe: dict[str, Any], key: str, run: HasPath) -> str:
@@ -168,7 +212,7 @@ def collect_curves(runs: Sequence[HasPath], metric: Metric = "auto", panel_key: 
         points = _points(run, source, unit)
         if points:
             label = (recipe_value(recipe, label_key, run) if label_key else
-                     _label(recipe_value(recipe, "name", run), recipe_value(recipe, "task", run)))
+                     recipe_label(recipe_value(recipe, "name", run), recipe_value(recipe, "task", run)))
             groups[(recipe_value(recipe, panel_key, run), label)].append((run, points, source, unit))
     curves = []
     for (panel, label), members in sorted(groups.items(), key=lambda kv: _natural(kv[0])):
@@ -180,7 +224,7 @@ def collect_curves(runs: Sequence[HasPath], metric: Metric = "auto", panel_key: 
         chosen = _metric_of([pts for _, pts, _, _ in members], metric)
         col = 1 if chosen == "success" else 2
         per_seed = []
-        for run in _one_run_per_seed([m[0] for m in members]):
+        for run in one_run_per_seed([m[0] for m in members]):
             pts = next(p for r, p, _, _ in members if r is run)
             kept = np.array([(p[0], p[col]) for p in pts if not math.isnan(p[col])]).reshape(-1, 2)
             if len(kept):
@@ -194,7 +238,7 @@ def collect_curves(runs: Sequence[HasPath], metric: Metric = "auto", panel_key: 
             panel=panel, label=label, unit=unit, metric=chosen, steps=grid, values=values,
             finals=np.array([v[-1] for _, v in per_seed]), bests=np.array([np.max(v) for _, v in per_seed]),
             levels=_levels(panel, chosen, _expert_level(members[0][0], chosen), levels or Levels()),
-            source=source, fallback=source != curve,
+            source=source, fallback=source != curve, identity=_common([m[0] for m in members]),
         ))
     if not curves:
         if curve == "eval":
@@ -206,7 +250,7 @@ def collect_curves(runs: Sequence[HasPath], metric: Metric = "auto", panel_key: 
     return curves
 
 
-def _one_run_per_seed(runs: list[RunFiles]) -> list[RunFiles]:
+def one_run_per_seed(runs: list[RunFiles]) -> list[RunFiles]:
     """A seed trained again after a crash (or a sweep rerun) counts once: its finished run, else
     its latest."""
     chosen: dict[int, RunFiles] = {}

@@ -1,4 +1,5 @@
-"""Figures from files in run directories only (matplotlib, headless); no training code."""
+"""Figures from files in run directories only (matplotlib, headless); no training code. The
+learning curves can carry the paper's own curves beside each of ours (:mod:`.paper`)."""
 
 from __future__ import annotations
 
@@ -10,12 +11,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.colors import LogNorm, SymLogNorm
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 from matplotlib.ticker import FuncFormatter
 
-from difo_cli.curves import EXPERT, Curve
+from difo_cli.analysis.curves import EXPERT, Curve, paper_of
 from difo_cli.files import atomic_write_bytes
 
 
@@ -98,17 +100,41 @@ def step_label(x: float, _pos: object = None) -> str:
     return f"{x:g}"
 
 
-def learning_curves_figure(curves: list[Curve], title_prefix: str = "") -> Figure:
+def _draw_paper(ax: Axes, mine: list[Curve], colours: list[str]) -> int:
+    """The paper's mean (dashed) and band of each method the panel shows, in the colour of the
+    first curve of that method, lighter, over the panel's x range and never past the paper's
+    last point; returns how many it drew."""
+    end = max(float(c.steps[-1]) for c in mine)
+    drawn = set()
+    for c, colour in zip(mine, colours, strict=True):
+        match = paper_of(c).curve
+        if match is None or (match.panel, match.method) in drawn:
+            continue
+        x, mean, low, high = match.clipped(end)
+        if len(x):
+            drawn.add((match.panel, match.method))
+            ax.plot(x, mean, color=colour, ls="--", lw=1, alpha=0.6,
+                    label=f"paper {match.method} ({match.source}, 5 seeds)")
+            ax.fill_between(x, low, high, color=colour, alpha=0.08, lw=0)
+    return len(drawn)
+
+
+def learning_curves_figure(curves: list[Curve], title_prefix: str = "", paper: bool = False) -> Figure:
     """Fig. 3/4 layout: one panel per task (or other key), mean ± 1 std over seeds per curve, the
     expert's level dashed and every other reference level a labelled dotted line. The y label
     names the curves' source (training episodes or eval.csv); a curve read from another source
     than its panel's (BC's evaluations among training-episode curves) says so in the legend, and
-    so does one counting another unit on the shared x axis (BC's batches beside env steps)."""
+    so does one counting another unit on the shared x axis (BC's batches beside env steps).
+    ``paper`` adds the paper's curve of each method shown (:func:`_draw_paper`), with the legend
+    below the panel, where it covers no band."""
     panels = list(dict.fromkeys(c.panel for c in curves))
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False)
+    drawn = 0
+    width = 4.2 * len(panels) if not paper else max(5.0 * len(panels), 6.4)
+    fig, axes = plt.subplots(1, len(panels), figsize=(width, 3.4 if not paper else 5.2), squeeze=False)
     for ax, panel in zip(axes[0], panels, strict=True):
         mine = [c for c in curves if c.panel == panel]
         main = next((c for c in mine if not c.fallback), mine[0])
+        colours = []
         for c in mine:
             mean, std = c.values.mean(axis=0), c.values.std(axis=0)
             notes = ([c.source_text] if c.fallback else []) + (
@@ -116,6 +142,9 @@ def learning_curves_figure(curves: list[Curve], title_prefix: str = "") -> Figur
             note = "".join(f", {n}" for n in notes)
             (line,) = ax.plot(c.steps, mean, label=f"{c.label} (n={c.n_seeds}{note})")
             ax.fill_between(c.steps, mean - std, mean + std, color=line.get_color(), alpha=0.2)
+            colours.append(line.get_color())
+        if paper:
+            drawn += _draw_paper(ax, mine, colours)
         levels = dict.fromkeys((name, value) for c in mine for name, value in c.levels.items())
         others = 0
         for name, value in levels:
@@ -129,23 +158,35 @@ def learning_curves_figure(curves: list[Curve], title_prefix: str = "") -> Figur
         ax.xaxis.set_major_formatter(FuncFormatter(step_label))
         ax.set(title=f"{title_prefix}{panel}", xlabel=main.unit.replace("_", " "),
                ylabel=f"{what} ({'training episodes' if main.source == 'train' else 'evaluation'})")
-        ax.legend(fontsize=7)
+        if paper:
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
+        else:
+            ax.legend(fontsize=7)
     sources = {c.source for c in curves}
     what = ("training episodes (last 100, stochastic)" if sources == {"train"}
             else "eval.csv (deterministic evaluations)" if sources == {"eval"}
             else "training episodes; eval.csv where marked")
-    fig.suptitle(f"mean ± 1 std over seeds\n{what}", fontsize=9)
+    bands = "\npaper: its mean dashed, ± 1 std over its 5 seeds light (Fig. 3/4)" if drawn else ""
+    fig.suptitle(f"mean ± 1 std over seeds; {what}{bands}", fontsize=9)
     fig.tight_layout()
     return fig
 
 
-def plot_learning_curves(curves: list[Curve], out_stem: Path, title_prefix: str = "") -> list[str]:
+def figure_bytes(fig: Figure, fmt: str) -> bytes:
+    """``fig`` as a PNG or PDF file's bytes, with no date in them, so a figure redrawn
+    from the same runs is the same file."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=120, metadata={"CreationDate": None} if fmt == "pdf" else None)
+    return buf.getvalue()
+
+
+def plot_learning_curves(curves: list[Curve], out_stem: Path, title_prefix: str = "",
+                         paper: bool = False) -> list[str]:
     """:func:`learning_curves_figure`, written to ``<out_stem>.png`` and ``.pdf``; returns the
     panel titles (in the curves' order)."""
-    fig = learning_curves_figure(curves, title_prefix)
-    for fmt in ("png", "pdf"):
-        buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, dpi=120)
-        atomic_write_bytes(out_stem.with_suffix(f".{fmt}"), buf.getvalue())
+    fig = learning_curves_figure(curves, title_prefix, paper)
+    files = {fmt: figure_bytes(fig, fmt) for fmt in ("png", "pdf")}
     plt.close(fig)
+    for fmt, data in files.items():
+        atomic_write_bytes(out_stem.with_suffix(f".{fmt}"), data)
     return list(dict.fromkeys(c.panel for c in curves))

@@ -7,6 +7,7 @@ Writing run directories, checkpoints and resuming stay with :class:`difo_cli.run
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 import socket
@@ -27,6 +28,16 @@ def damaged(path: Path, what: str) -> RunError:
                     "or remove the run directory and train it again")
 
 
+def complete_lines(path: Path) -> bytes:
+    """The file's whole lines: a last line without its newline is one a running (or killed)
+    run is still writing, so it is left out rather than read as damage (issue 32)."""
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise RunError(f"{path}: cannot read it ({err.strerror})") from None
+    return data if data.endswith(b"\n") else data[:data.rfind(b"\n") + 1]
+
+
 def read_json(path: Path) -> Any:
     """A JSON file of a run directory, or a RunError that names it as damaged."""
     try:
@@ -42,9 +53,16 @@ class RunFiles:
 
     def __init__(self, path: Path) -> None:
         self.path = path
+        self._recipe: dict[str, Any] | None = None
 
     def recipe_data(self) -> dict[str, Any]:
-        """``recipe.yaml`` as written, keys the current code does not know included."""
+        """``recipe.yaml`` as written, keys the current code does not know included; read once,
+        as a run writes it once, when it is created (do not change what it returns)."""
+        if self._recipe is None:
+            self._recipe = self._read_recipe()
+        return self._recipe
+
+    def _read_recipe(self) -> dict[str, Any]:
         path = self.path / "recipe.yaml"
         try:
             recipe = yaml.safe_load(path.read_bytes().decode("utf-8"))
@@ -86,7 +104,7 @@ class RunFiles:
             return []
         rows = []
         try:
-            lines = path.read_bytes().decode("utf-8").splitlines()
+            lines = complete_lines(path).decode("utf-8").splitlines()
         except UnicodeDecodeError as err:
             raise damaged(path, f"not UTF-8: {err}") from None
         for i, line in enumerate(lines):
@@ -104,8 +122,8 @@ class RunFiles:
         if not path.exists():
             return []
         try:
-            with open(path, encoding="utf-8", newline="") as f:
-                rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+            text = io.StringIO(complete_lines(path).decode("utf-8"), newline="")
+            rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(text)]
         except (UnicodeDecodeError, ValueError, TypeError, csv.Error) as err:
             raise damaged(path, f"{type(err).__name__}: {err}") from None
         unit = [c for c in PROGRESS_COLUMNS if rows and c in rows[0]]

@@ -1,0 +1,244 @@
+"""Our runs against the paper's curves, as numbers: which runs count, how they group into the
+rows of a report, and each row's value, the paper's band at the same env steps and the verdict.
+
+A row is one recipe as it ran: the runs of a task in one folder that share a recipe name and
+agree on every recipe key both record (except the keys in :data:`IGNORED_KEYS`), so runs of one
+recipe at two budgets, or with another ``precision``, are two rows, each compared at its own
+budget, and so are the same recipe's runs kept in two folders (two experiments). Only finished
+runs count, one per seed (the latest); damaged, running, stopped or failed runs, and earlier
+runs of a seed, are listed with the reason instead. :data:`RULE` is the verdict's rule."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+import shlex
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from difo_cli.analysis import paper
+from difo_cli.analysis.curves import Curve, collect_curves, one_run_per_seed, paper_of, recipe_label
+from difo_cli.analysis.levels import Levels
+from difo_cli.analysis.rundata import RunFiles
+from difo_cli.analysis.text import steps_text
+from difo_cli.errors import DifoError, RunError
+
+# Our curve is averaged over this many of the paper's logging intervals before the budget.
+SMOOTHING_POINTS = 5
+# Keys that do not change what a run learns: where and how fast it ran, and its resume points.
+IGNORED_KEYS = ("name", "seeds", "torch_threads", "device", "checkpoint")
+TASK_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,79}")
+Members = list[tuple[RunFiles, dict[str, str]]]  # a group's runs, each with its flat recipe
+Outcome = Literal["inside", "above", "below", "not compared", "no paper curve"]
+RULE = (
+    "**How the verdict is computed.** B is the budget a recipe's runs reached: the last env step "
+    "that every seed counted logged. Each seed's training-episode curve (`train/success_rate` or "
+    "`train/return_mean` in `metrics.jsonl`, itself a mean over the last 100 training episodes; "
+    "BC, which has no training episodes, its `eval.csv`) is averaged over its k logged points in "
+    f"the last W env steps up to B, where W is {SMOOTHING_POINTS} of the paper's logging intervals "
+    f"in that panel ({SMOOTHING_POINTS} of our own where the paper has no panel, or for BC, "
+    "which counts batches). The paper's band (mean ± 1 std over its 5 seeds) is averaged at the "
+    "same k steps, interpolated between its plotted points. The verdict compares our mean over "
+    "seeds with that band: **inside** (low ≤ ours ≤ high), **above** or **below**.\n\n"
+    "Why a window: the authors smoothed their curves before drawing them (successive differences "
+    "are strongly correlated) and do not say how. One logged point of ours is noisier than their "
+    f"drawn curve; a mean over the span of about {SMOOTHING_POINTS} of their logged points, the "
+    "smoothing their figures are read to carry, puts both on the same footing. The band is a "
+    "spread of seeds, not the error of a mean: *inside* says our mean is within one of the paper's "
+    "seed standard deviations of its mean, not that the two means agree.\n\n"
+    "Not compared: a budget past the paper's last plotted point (by more than "
+    f"{paper.END_TOLERANCE:.1%} of it: nothing is extrapolated) or before its first logged point; "
+    "a task, method or demo count the paper has no curve of says so.")
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One run directory as a report lists it: its status, and why it is left out, if it is."""
+
+    run: RunFiles
+    status: str
+    left_out: str = ""
+
+
+@dataclass(frozen=True)
+class Group:
+    """The runs of one row: one finished run per seed of one recipe as it ran."""
+
+    task: str
+    label: str
+    runs: list[RunFiles]
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of a report: ``ours`` (one window mean per seed) over the steps ``window`` up to
+    ``reached``, and the paper's ``band`` at the same steps with the ``outcome``; ``note`` says
+    why there is no comparison, when there is none."""
+
+    task: str
+    curve: Curve
+    runs: list[RunFiles]
+    reached: float
+    window: np.ndarray
+    ours: np.ndarray
+    match: paper.Match
+    band: paper.Band | None
+    outcome: Outcome
+    note: str = ""
+
+    @property
+    def percent(self) -> bool:
+        return self.curve.metric == "success"
+
+
+def read_entries(runs: list[RunFiles]) -> list[Entry]:
+    """Every run with its status; a run whose files do not read is ``damaged``, with the reason."""
+    entries = []
+    for run in runs:
+        try:
+            status = run.status()
+            recipe = run.recipe_data()
+            for key in ("name", "task"):
+                if not isinstance(recipe.get(key), str):
+                    raise RunError(f"{run.path / 'recipe.yaml'}: no '{key}'; restore the run's recipe")
+            if not TASK_NAME.fullmatch(recipe["task"]):  # it names a page of the report
+                raise RunError(f"{run.path / 'recipe.yaml'}: task {recipe['task'][:40]!r} is not a task "
+                               "name; restore the run's recipe")
+            run.unit()
+            run.metrics()
+            run.evals()
+        except DifoError as err:
+            entries.append(Entry(run, "damaged", str(err)))
+            continue
+        left_out = {"running": "still running", "stopped": "stopped (its process is gone; "
+                    "`difo train --resume` continues it)", "failed": "failed"}.get(status, "")
+        if status != "finished" and not left_out:
+            left_out = f"status '{status}'"
+        entries.append(Entry(run, status, left_out))
+    return entries
+
+
+def _flat(node: Any, prefix: str = "") -> dict[str, str]:
+    """A recipe as ``{dotted key: JSON text}``, so two recipes compare key by key."""
+    if isinstance(node, dict):
+        return {k: v for key, value in node.items() for k, v in _flat(value, f"{prefix}{key}.").items()}
+    return {prefix[:-1]: json.dumps(node, sort_keys=True)}
+
+
+def _counted(key: str) -> bool:
+    return not any(key == k or key.startswith(f"{k}.") for k in IGNORED_KEYS)
+
+
+def _conflicts(a: dict[str, str], b: dict[str, str]) -> set[str]:
+    """Keys both recipes record with different values: a key only one of them has is one an
+    older or newer difo did not write, and says nothing."""
+    return {k for k in a.keys() & b.keys() if _counted(k) and a[k] != b[k]}
+
+
+def _difference(key: str, value: str) -> str:
+    if key == "budget.env_steps" and value != "null":
+        return f"@ {steps_text(float(value))}"
+    return f"{key}={value.strip(chr(34))}"
+
+
+def group_runs(entries: list[Entry]) -> tuple[list[Group], list[Entry]]:
+    """The rows' groups of the finished entries, and the entries an earlier run of a seed leaves
+    out (with the run that replaces it)."""
+    by_name: dict[tuple[str, str], list[tuple[Path, Members]]] = defaultdict(list)
+    for entry in entries:
+        if entry.left_out:
+            continue
+        recipe = entry.run.recipe_data()
+        flat, folder = _flat(recipe), entry.run.path.parent
+        sets = by_name[recipe["task"], recipe["name"]]
+        home = next((m for f, m in sets if f == folder and not any(_conflicts(o, flat) for _, o in m)), None)
+        if home is None:
+            sets.append((folder, [(entry.run, flat)]))
+        else:
+            home.append((entry.run, flat))
+    groups, superseded = [], []
+    for (task, name), sets in sorted(by_name.items()):
+        for folder, members in sets:
+            differs = sorted({k for f, other in sets if other is not members
+                              for _, a in members for _, b in other for k in _conflicts(a, b)})
+            parts = [recipe_label(name, task), *(_difference(k, members[0][1][k]) for k in differs)]
+            if len({f for f, _ in sets}) > 1:
+                parts.append(f"({folder.name})")
+            chosen = one_run_per_seed([run for run, _ in members])
+            groups.append(Group(task, " ".join(parts), chosen))
+            for run, _ in members:
+                if run not in chosen:
+                    seed = run.meta().get("seed", 0)
+                    kept = next(r for r in chosen if r.meta().get("seed", 0) == seed)
+                    why = f"seed {seed} ran again: {kept.path.name} counts"
+                    superseded.append(Entry(run, run.status(), why))
+    return groups, superseded
+
+
+def _window(curve: Curve, match: paper.Match) -> np.ndarray:
+    """Which of the curve's steps its value averages (see :data:`RULE`)."""
+    steps = curve.steps
+    interval = float(np.median(np.diff(steps))) if len(steps) > 1 else 0.0
+    if match.curve is not None and not match.curve.flat and curve.unit == "env_steps":
+        interval = match.curve.interval
+    elif curve.unit == "env_steps" and curve.task is not None:
+        panel = paper.find(curve.task, "difo", curve.demos).curve  # the panel's interval, if any
+        interval = panel.interval if panel is not None else interval
+    keep = steps > steps[-1] - SMOOTHING_POINTS * interval
+    if match.curve is not None and not match.curve.flat:
+        keep &= steps >= match.curve.first_logged
+    keep[-1] = True  # at least the last point (before the paper's first one, nothing is compared)
+    return keep
+
+
+def compare(group: Group, levels: Levels) -> Row | None:
+    """The group's row; None when none of its runs has a training-episode value yet."""
+    try:
+        (curve,) = collect_curves(group.runs, levels=levels)
+    except RunError:
+        return None
+    curve = dataclasses.replace(curve, label=group.label)
+    match = paper_of(curve)
+    keep = _window(curve, match)
+    reached, window = float(curve.steps[-1]), curve.steps[keep]
+    ours = curve.values[:, keep].mean(axis=1)
+    row = Row(group.task, curve, group.runs, reached, window, ours, match, None, "no paper curve", match.note)
+    found = match.curve
+    if found is None:
+        return row
+    if not found.flat and curve.unit != "env_steps":
+        note = f"not compared: {curve.label} counts {curve.unit}, the paper's curve env steps"
+    elif not found.reaches(reached):
+        note = (f"not compared: {steps_text(reached)} is past the paper's last point "
+                f"({steps_text(found.last_step)}; nothing is extrapolated)")
+    elif not found.logged(reached):
+        note = (f"not compared: {steps_text(reached)} is before the paper's first logged point "
+                f"({steps_text(found.first_logged)})")
+    else:
+        band = found.band_at(window)
+        return dataclasses.replace(row, band=band, outcome=band.verdict(float(np.mean(ours))), note="")
+    return dataclasses.replace(row, outcome="not compared", note=note)
+
+
+def recipe_files(run: RunFiles) -> list[str]:
+    """The shipped recipe files a run may come from, as ``recipes/…`` paths: the one its command
+    names, and ``recipes/<task>/<method>.yaml``."""
+    found = []
+    try:
+        words = shlex.split(str(run.meta().get("command", "")))
+    except ValueError:
+        words = []
+    for word in words[2:3] if words[1:2] == ["train"] else []:
+        parts = Path(word).parts
+        if "recipes" in parts:
+            found.append("/".join(parts[parts.index("recipes"):]))
+    recipe = run.recipe_data()
+    method = recipe.get("method")
+    if isinstance(method, dict) and isinstance(method.get("name"), str):
+        found.append(f"recipes/{recipe['task']}/{method['name']}.yaml")
+    return found

@@ -1,0 +1,346 @@
+"""`difo report` and `difo plot --paper`: the paper's curves beside ours, from run files alone.
+The committed runs in docs/results and runs written here by hand (the four files a run has),
+never mocks; the paper's curves are the package's data."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+from conftest import ROOT
+from typer.testing import CliRunner
+
+from difo_cli.analysis import paper
+from difo_cli.analysis.curves import collect_curves
+from difo_cli.analysis.plots import learning_curves_figure
+from difo_cli.analysis.report import MARKER
+from difo_cli.analysis.rundata import RunFiles, find_runs
+from difo_cli.cli import app
+
+RESULTS = ROOT / "docs" / "results"
+EVAL_HEADER = "env_steps,return_mean,return_std,success_rate,length_mean,wall_s\n"
+
+
+def write_run(root: Path, task: str, method: str, seed: int, values: list[float], every: int = 2000,
+              status: str = "finished", demos: int | None = None, name: str | None = None) -> Path:
+    """A run of the four files difo reads: a training row every ``every`` env steps with these
+    success rates (a return task gets them as returns), one evaluation at the end."""
+    end = every * len(values)
+    stamp = f"20260101-{len(list(root.iterdir())) if root.exists() else 0:06d}"  # a new name each time
+    path = root / f"{task}__{method}__s{seed}__{stamp}"
+    path.mkdir(parents=True)
+    recipe = {"format_version": 1, "name": name or f"{task}-{method}", "task": task,
+              "demos": {"dataset": f"difo/{task}/expert-v0", "n_trajectories": demos},
+              "method": {"name": method}, "rl": {"algo": "sac"},
+              "budget": {"env_steps": end, "batches": None}, "seeds": [seed], "precision": "auto"}
+    (path / "recipe.yaml").write_text(yaml.safe_dump(recipe))
+    (path / "meta.json").write_text(json.dumps({
+        "seed": seed, "status": status, "started": "2026-01-01T00:00:00+0000",
+        "finished": "2026-01-01T01:30:00+0000", "git_revision": "0123456789abcdef", "precision": "fp32",
+        "versions": {"cpu": "AVX2"}, "host": "elsewhere", "pid": 1,
+        "command": f"difo train recipes/{task}/{method}.yaml --seed {seed}",
+        "demos": {"n_trajectories": demos, "metadata": {"measured_success": 1.0}}}))
+    key = "train/return_mean" if task in ("walker", "carracing", "sine") else "train/success_rate"
+    (path / "metrics.jsonl").write_text("".join(
+        json.dumps({"env_steps": every * (i + 1), key: v}) + "\n" for i, v in enumerate(values)))
+    (path / "eval.csv").write_text(f"{EVAL_HEADER}{end},1.0,0.0,{values[-1]},100.0,1.0\n")
+    return path
+
+
+def invoke(*args: str) -> tuple[int, str]:
+    result = CliRunner().invoke(app, list(args))
+    return result.exit_code, " ".join(result.output.split())
+
+
+def report_rows(out: Path) -> dict[tuple[str, str], dict[str, str]]:
+    return {(r["task"], r["curve"]): r for r in csv.DictReader((out / "report.csv").open())}
+
+
+def test_a_report_from_the_committed_runs(tmp_path: Path) -> None:
+    out = tmp_path / "report"
+    folders = [str(RESULTS / t) for t in ("antmaze", "door", "methods-pointmaze-umaze-issue12")]
+    code, said = invoke("report", *folders, "--out", str(out))
+    assert code == 0, said
+    assert sorted(p.name for p in out.iterdir()) == [
+        "antmaze.md", "antmaze.png", "door.md", "door.png", "index.md", "pointmaze-umaze.md",
+        "pointmaze-umaze.png", "report.csv"]
+    index = (out / "index.md").read_text()
+    assert index.startswith(MARKER)
+    assert [line.split(" | ")[0] for line in index.splitlines() if line.startswith("| [")] == [
+        "| [antmaze](antmaze.md)", "| [door](door.md)", "| [pointmaze-umaze](pointmaze-umaze.md)"]
+    rows = report_rows(out)
+    difo = rows["antmaze", "difo"]
+    assert (difo["seeds"], difo["reached"], difo["paper"]) == ("2", "300032", "Fig. 3, AntMaze")
+    assert difo["verdict"] == "below" and float(difo["ours_mean"]) == 0
+    assert 0.005 < float(difo["paper_mean"]) < 0.02  # the paper's 1.3% at 300k
+    bc = rows["door", "bc"]  # BC counts batches; the paper's BC is a flat line
+    assert (bc["unit"], bc["verdict"], float(bc["paper_mean"])) == ("batches", "below", pytest.approx(0.956))
+    assert rows["door", "difo"]["verdict"] == "above"
+    assert {r["verdict"] for (task, curve), r in rows.items() if curve == "true-reward"} == {"no paper curve"}
+    assert {r["verdict"] for (task, _), r in rows.items() if task == "pointmaze-umaze"} == {"no paper curve"}
+    page = (out / "antmaze.md").read_text()
+    for expected in ("![antmaze: our training curves and the paper's](antmaze.png)",
+                     "| difo | 2 (s0, s1) | 300k | 0.0% ± 0.0% (k = 14, 274k–300k) |",
+                     "**How the verdict is computed.**", "| random | 0.0% |",
+                     "| expert (the paper's line) | 100.0% |",
+                     "`task.horizon` | `70` | `700` |", "984d7b653a3e", "AVX512", "fp32", "1 h 57 min",
+                     "no paper curve for true-reward: a privileged reference",
+                     "mean ± 1 std over the paper's 5 seeds"):
+        assert expected in page, expected
+    assert "[antmaze__difo__s0__20261221-115549](../../" in page  # a link from the page to the run
+
+    again = tmp_path / "again"
+    assert invoke("report", *folders, "--out", str(again))[0] == 0
+    for name in ("report.csv", "antmaze.png"):  # no dates: the same runs give the same files
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
+    code, said = invoke("report", *folders, "--out", str(out))  # a report is replaced whole
+    assert code == 0 and (out / "index.md").read_text() == index, said
+
+
+def _copy_runs(src: Path, dst: Path, method: str) -> list[Path]:
+    runs = sorted(p for p in src.iterdir() if p.name.startswith(f"{src.name}__{method}__"))
+    for run in runs:
+        shutil.copytree(run, dst / run.name)
+    shutil.copy(src / "levels.yaml", dst / "levels.yaml")
+    return [dst / r.name for r in runs]
+
+
+def _set_success_after(run: Path, step: int, value: float) -> None:
+    rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    for row in rows:
+        if row["env_steps"] > step and "train/success_rate" in row:
+            row["train/success_rate"] = value
+    (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+
+
+@pytest.mark.parametrize(("value", "verdict"), [(0.0, "below"), (1.0, "above")])
+def test_a_run_edited_out_of_the_band_flips_its_verdict(tmp_path: Path, value: float, verdict: str) -> None:
+    """FetchPush's two DIFO seeds are inside the paper's band at 300k; the same runs with their
+    last 50k steps at 0% (100%) are below (above) it."""
+    runs = _copy_runs(RESULTS / "fetchpush", tmp_path / "fetchpush", "difo")
+    assert invoke("report", str(tmp_path / "fetchpush"), "--out", str(tmp_path / "before"))[0] == 0
+    assert report_rows(tmp_path / "before")["fetchpush", "difo"]["verdict"] == "inside"
+    for run in runs:
+        _set_success_after(run, 250_000, value)
+    code, said = invoke("report", str(tmp_path / "fetchpush"), "--out", str(tmp_path / "after"))
+    assert code == 0 and f"fetchpush / difo: {verdict}" in said, said
+    row = report_rows(tmp_path / "after")["fetchpush", "difo"]
+    assert (row["verdict"], float(row["ours_mean"])) == (verdict, value)
+    assert f"**{verdict}**" in (tmp_path / "after" / "fetchpush.md").read_text()
+
+
+def test_a_task_method_or_demo_count_without_a_paper_curve_says_so(tmp_path: Path) -> None:
+    write_run(tmp_path / "umaze", "pointmaze-umaze", "difo", 0, [0.1, 0.3, 0.5], demos=60)
+    write_run(tmp_path / "ant", "antmaze", "true-reward", 0, [0.0, 0.0, 0.01], demos=100)
+    write_run(tmp_path / "ant", "antmaze", "difo", 0, [0.0, 0.0, 0.01], demos=7)
+    out = tmp_path / "report"
+    code, said = invoke("report", str(tmp_path), "--out", str(out))
+    assert code == 0, said
+    rows = report_rows(out)
+    assert {k: (r["verdict"], r["paper_mean"]) for k, r in rows.items()} == {
+        ("pointmaze-umaze", "difo"): ("no paper curve", ""), ("antmaze", "difo"): ("no paper curve", ""),
+        ("antmaze", "true-reward"): ("no paper curve", "")}
+    umaze = (out / "pointmaze-umaze.md").read_text()
+    assert "no paper curve for pointmaze-umaze: difo's CPU-sized variant" in umaze
+    page = (out / "antmaze.md").read_text()
+    assert "no paper curve for true-reward: a privileged reference" in page
+    assert "no paper curve for antmaze with 7 demos (the paper's: 200, 100, 50, 25)" in page
+
+    code, said = invoke("plot", str(tmp_path), "--paper", "--out", str(tmp_path / "fig"))
+    assert code == 0 and "pointmaze-umaze / difo: no paper curve for pointmaze-umaze" in said, said
+    figure = learning_curves_figure(collect_curves(find_runs(tmp_path)), paper=True)
+    assert not [t for ax in figure.axes for t in ax.get_legend_handles_labels()[1] if t.startswith("paper")]
+
+
+def _paper_line(figure: Any, label: str) -> Any:
+    return next(line for ax in figure.axes for line in ax.get_lines() if line.get_label() == label)
+
+
+def test_plot_paper_draws_each_methods_band_over_our_x_range(tmp_path: Path) -> None:
+    write_run(tmp_path, "pointmaze", "difo", 0, list(np.linspace(0, 0.8, 100)), demos=60)
+    write_run(tmp_path, "pointmaze", "gaifo", 0, list(np.linspace(0, 0.3, 100)), demos=60)
+    curves = collect_curves(find_runs(tmp_path))
+    figure = learning_curves_figure(curves, paper=True)
+    (ax,) = figure.axes
+    ours = {line.get_label().split(" ")[0]: line for line in ax.get_lines()}
+    for method in ("difo", "gaifo"):
+        line = _paper_line(figure, f"paper {method} (Fig. 3, PointMaze, 5 seeds)")
+        assert line.get_color() == ours[method].get_color() and line.get_alpha() < 1
+        x, y = line.get_data()
+        assert x[-1] == 200_000 and x[0] == 0  # our x range, not the paper's 1M
+        expected = paper.find("pointmaze", method, 60).curve
+        assert expected is not None
+        assert y[-1] == pytest.approx(np.interp(200_000, expected.steps, expected.mean))
+        assert 0 <= np.max(y) <= 1  # a fraction, as ours, not the paper's percent
+    code, said = invoke("plot", str(tmp_path), "--paper", "--out", str(tmp_path / "fig"))
+    assert code == 0 and "pointmaze / difo: the paper's curve from Fig. 3, PointMaze" in said, said
+
+
+def test_a_budget_past_the_papers_last_point_is_not_compared(tmp_path: Path) -> None:
+    """CloseDrawer's curves end at 499,712 env steps: 600k is not compared (and not drawn past
+    it); 500,224 is the same 500k budget, within 0.5% of the end, and is compared."""
+    write_run(tmp_path / "long", "drawer", "difo", 0, [0.5] * 75, every=8192, demos=1)
+    write_run(tmp_path / "end", "drawer", "gaifo", 0, [0.3] * 61 + [0.35], every=8064, demos=1)
+    out = tmp_path / "report"
+    code, said = invoke("report", str(tmp_path), "--out", str(out))
+    assert code == 0, said
+    rows = report_rows(out)
+    past = rows["drawer", "difo"]
+    assert (past["reached"], past["verdict"], past["paper_mean"]) == ("614400", "not compared", "")
+    assert "614k is past the paper's last point (500k; nothing is extrapolated)" in past["note"]
+    end = rows["drawer", "gaifo"]
+    assert end["reached"] == "499968" and end["verdict"] in ("inside", "above", "below")
+    figure = learning_curves_figure(collect_curves(find_runs(tmp_path / "long")), paper=True)
+    x, _ = _paper_line(figure, "paper difo (Fig. 3, CloseDrawer, 5 seeds)").get_data()
+    assert x[-1] == 499_712  # the paper's last point, not our 614k
+
+
+def test_runs_of_one_recipe_at_two_budgets_are_compared_each_at_its_own(tmp_path: Path) -> None:
+    write_run(tmp_path, "pointmaze", "difo", 0, [0.1] * 50, demos=60)  # 100k
+    for seed in (1, 2):
+        write_run(tmp_path, "pointmaze", "difo", seed, [0.1] * 100, demos=60)  # 200k
+    out = tmp_path / "report"
+    assert invoke("report", str(tmp_path), "--out", str(out))[0] == 0
+    rows = report_rows(out)
+    assert {k[1]: (r["seeds"], r["reached"]) for k, r in rows.items()} == {
+        "difo @ 100k": ("1", "100000"), "difo @ 200k": ("2", "200000")}
+    at_100k, at_200k = (float(rows["pointmaze", f"difo @ {b}"]["paper_mean"]) for b in ("100k", "200k"))
+    assert at_100k < at_200k  # each against the paper at its own budget (32% and 78%)
+
+
+def test_damaged_running_and_rerun_runs_are_listed_and_left_out(tmp_path: Path) -> None:
+    run = write_run(tmp_path, "pointmaze", "difo", 0, [0.2] * 10, demos=60)
+    damaged = write_run(tmp_path, "pointmaze", "difo", 1, [0.9] * 10, demos=60)
+    (damaged / "metrics.jsonl").write_text('{"env_steps": 2000}\nnot json\n')
+    write_run(tmp_path, "pointmaze", "difo", 2, [0.9] * 10, demos=60, status="running")
+    evil = write_run(tmp_path, "pointmaze", "difo", 3, [0.9] * 10, demos=60)
+    recipe = (evil / "recipe.yaml").read_text()
+    (evil / "recipe.yaml").write_text(recipe.replace("task: pointmaze", "task: ../x"))
+    earlier = write_run(tmp_path, "pointmaze", "difo", 0, [0.9] * 10, demos=60)  # seed 0 again, earlier
+    meta = json.loads((earlier / "meta.json").read_text())
+    (earlier / "meta.json").write_text(json.dumps({**meta, "started": "2025-12-31T00:00:00+0000"}))
+    out = tmp_path / "report"
+    code, said = invoke("report", str(tmp_path), "--out", str(out))
+    assert code == 0, said
+    (row,) = report_rows(out).values()
+    assert (row["seeds"], float(row["ours_mean"])) == ("1", pytest.approx(0.2))
+    page = (out / "pointmaze.md").read_text()
+    assert f"damaged: {damaged / 'metrics.jsonl'}: damaged or not a difo file" in page
+    assert "| running: left out, still running |" in page
+    assert f"| finished: left out, seed 0 ran again: {run.name} counts |" in page
+    index = (out / "index.md").read_text()  # a task that is not a name writes no page of its own
+    assert "## Runs that could not be read" in index and "task '../x' is not a task name" in index
+    assert sorted(p.name for p in out.iterdir()) == ["index.md", "pointmaze.md", "pointmaze.png",
+                                                     "report.csv"]
+    assert not (tmp_path / "x.md").exists()
+
+
+def test_half_written_last_lines_are_skipped(tmp_path: Path) -> None:
+    """Issue 32: a run still writing (or killed mid-write) has a last line without its newline;
+    `difo runs`, `plot` and `report` read the whole lines and go on."""
+    run = write_run(tmp_path / "runs", "pointmaze", "difo", 0, [0.2, 0.4, 0.6], demos=60)
+    with open(run / "metrics.jsonl", "a") as f:
+        f.write('{"env_steps": 8000, "train/succ')
+    with open(run / "eval.csv", "a") as f:
+        f.write("8000,1.0,0.0,0.")
+    files = RunFiles(run)
+    assert [r["env_steps"] for r in files.metrics()] == [2000, 4000, 6000]
+    assert [r["env_steps"] for r in files.evals()] == [6000]
+    code, said = invoke("runs", str(tmp_path / "runs"))
+    assert code == 0 and "damaged" not in said and "6,000/6,000" in said, said
+    code, said = invoke("plot", str(tmp_path / "runs"), "--out", str(tmp_path / "fig"))
+    assert code == 0, said
+    code, said = invoke("report", str(tmp_path / "runs"), "--out", str(tmp_path / "report"))
+    assert code == 0 and report_rows(tmp_path / "report")["pointmaze", "difo"]["reached"] == "6000", said
+
+    (run / "metrics.jsonl").write_text('{"env_steps": 2000}\n{"env_steps": 40\n')  # a whole bad line
+    code, said = invoke("report", str(tmp_path / "runs"), "--out", str(tmp_path / "report"))
+    assert code == 0 and "damaged" in (tmp_path / "report" / "pointmaze.md").read_text(), said
+
+
+@pytest.mark.parametrize("what", ["folder", "file"])
+def test_an_out_that_is_not_a_report_is_refused_and_left_alone(tmp_path: Path, what: str) -> None:
+    write_run(tmp_path / "runs", "pointmaze", "difo", 0, [0.2], demos=60)
+    out = tmp_path / "docs"
+    if what == "folder":
+        out.mkdir()
+        (out / "notes.md").write_text("mine")
+    else:
+        out.write_text("mine")
+    code, said = invoke("report", str(tmp_path / "runs"), "--out", str(out))
+    assert code == 2 and said.startswith(f"error: --out {out}") and "Traceback" not in said, said
+    assert (out / "notes.md" if what == "folder" else out).read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["docs", "runs"]
+
+
+def test_report_and_plot_run_without_torch_or_training_code(tmp_path: Path) -> None:
+    """In a fresh process where torch, SB3 and the simulators cannot be imported at all, both
+    commands work and no training module of difo is loaded."""
+    write_run(tmp_path / "runs", "pointmaze", "difo", 0, [0.2, 0.4], demos=60)
+    code = f"""
+import sys
+for name in ("torch", "stable_baselines3", "gymnasium", "gymnasium_robotics", "mujoco", "metaworld"):
+    sys.modules[name] = None  # an import of it fails
+from difo_cli.cli import app
+for args in (["report", {str(tmp_path / "runs")!r}, "--out", {str(tmp_path / "report")!r}],
+             ["plot", {str(tmp_path / "runs")!r}, "--paper", "--out", {str(tmp_path / "fig")!r}]):
+    try:
+        app(args=args)
+    except SystemExit as end:
+        assert end.code in (0, None), (args, end.code)
+print(sorted(m for m in sys.modules if m.startswith(("difo_cli.recipes", "difo_cli.runs", "difo_cli.methods",
+                                                     "difo_cli.rl", "difo_cli.envs", "difo_cli.workflows"))))
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().splitlines()[-1] == "[]", result.stdout
+    assert (tmp_path / "report" / "pointmaze.png").is_file() and (tmp_path / "fig.png").is_file()
+
+
+def test_the_papers_curves_ship_as_package_data_with_difos_names() -> None:
+    """Every curve of both figures loads, in difo's task and method names, success as a
+    fraction; the data files are package data in pyproject.toml."""
+    import tomllib
+
+    curves = paper.curves()
+    assert {c.task for c in curves} == {"pointmaze", "antmaze", "fetchpush", "door", "walker", "microwave",
+                                        "carracing", "drawer"}
+    assert {c.method for c in curves} == {"difo", "difo-uncond", "difo-na", "gaifo", "waifo", "airlfo",
+                                          "depo", "iq-learn", "ot", "bco", "bc", "expert"}
+    assert {c.demos for c in curves if c.figure == "fig4"} == {200, 100, 50, 25}
+    walker = paper.find("walker", "difo", 1).curve
+    door = paper.find("door", "difo", 50).curve
+    assert walker is not None and door is not None
+    assert walker.metric == "return" and walker.mean[-1] == pytest.approx(5740.8387)
+    assert door.metric == "success" and door.mean[-1] == pytest.approx(0.961, abs=1e-3)
+    assert np.allclose(door.high - door.mean, door.mean - door.low, atol=1e-5)  # ± 1 std
+    data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    shipped = data["difo_cli.analysis"]
+    for path in (ROOT / "src" / "difo_cli" / "analysis" / "paper").iterdir():
+        assert any(Path("paper", path.name).match(p) for p in shipped), f"{path.name} is not package data"
+
+
+def test_a_departure_is_listed_only_for_runs_whose_recipe_holds_it(tmp_path: Path) -> None:
+    """CarRacing's DIFO recipe departs to disc_lr 1e-3 since issue 29; its issue-15 runs ran at
+    the paper's 1e-4, so the page must not list that departure for them, and must once a run
+    holds it."""
+    results = tmp_path / "results"
+    shutil.copytree(RESULTS / "carracing", results / "carracing")
+    assert invoke("report", str(results), "--out", str(tmp_path / "before"))[0] == 0
+    assert "method.disc_lr" not in (tmp_path / "before" / "carracing.md").read_text()
+    run = next(p for p in (results / "carracing").iterdir() if "__difo__" in p.name)
+    recipe = yaml.safe_load((run / "recipe.yaml").read_text())
+    assert recipe["method"]["disc_lr"] == 1e-4
+    recipe["method"]["disc_lr"] = 1e-3
+    (run / "recipe.yaml").write_text(yaml.safe_dump(recipe))
+    assert invoke("report", str(results), "--out", str(tmp_path / "after"))[0] == 0
+    assert "| `method.disc_lr` | `0.0001` | `0.001` | difo method.disc_lr=0.001 |" in (
+        tmp_path / "after" / "carracing.md").read_text()  # that run only, not the 1e-4 one
