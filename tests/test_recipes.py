@@ -27,7 +27,8 @@ def test_shipped_sweeps_expand_to_valid_recipes(path: Path) -> None:
     points = grid_points(spec, path)
     n_combos = len(spec.variants) * math.prod(len(v) for v in spec.grid.values())
     assert len(points) == len(spec.recipes) * n_combos
-    for recipe, overrides in points:  # every point is its own recipe, with the overrides applied
+    for recipe, overrides, seeds in points:  # every point is its own recipe, with the overrides applied
+        assert seeds
         assert recipe.name.startswith(recipe.task) and overrides
         for text in overrides:
             key, value = text.split("=", 1)
@@ -84,3 +85,25 @@ def test_bad_files(tmp_path: Path) -> None:
         recipes.load(write(tmp_path, "- 1\n- 2\n"))
     with pytest.raises(RecipeError, match=r"method\.name"):
         recipes.load(write(tmp_path, BASE.replace("name: difo,", "name: difoo,")))
+
+
+def test_a_sweep_entry_brings_its_own_overrides_and_seeds(tmp_path: Path) -> None:
+    """An entry ``{recipe, set, seeds}`` (issue 31: one budget per task): its overrides go into
+    its points' recipes and names, its seeds replace the spec's; a plain path keeps the spec's."""
+    from difo_cli.sweeps import grid_points, load_spec, plan
+
+    spec_path = tmp_path / "spec.yaml"
+    spec_path.write_text(
+        "format_version: 1\nname: per-entry\n"
+        f"recipes:\n  - {SMOKE / 'sine-difo.yaml'}\n"
+        f"  - {{recipe: {SMOKE / 'sine-gaifo.yaml'}, set: {{budget.env_steps: 512}}, seeds: [3, 4]}}\n"
+        "grid: {method.batch_size: [16, 32]}\nseeds: [0]\n")
+    spec = load_spec(spec_path)
+    points = grid_points(spec, spec_path)
+    assert [(p.recipe.name, p.seeds) for p in points] == [
+        ("smoke-sine-difo-batch_size16", [0]), ("smoke-sine-difo-batch_size32", [0]),
+        ("smoke-sine-gaifo-env_steps512-batch_size16", [3, 4]),
+        ("smoke-sine-gaifo-env_steps512-batch_size32", [3, 4])]
+    assert points[2].recipe.budget.env_steps == 512 and points[0].recipe.budget.env_steps != 512
+    assert [(p.recipe.name[-12:], p.seed) for p in plan(spec, spec_path, tmp_path / "runs")][-2:] == [
+        ("batch_size32", 3), ("batch_size32", 4)]

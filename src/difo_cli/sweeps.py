@@ -1,6 +1,8 @@
 """Sweeps: a grid of recipes × ``--set`` overrides × seeds, each point one run.
 
-A spec (``format_version: 1``) names its recipes (paths relative to the spec file), a ``grid``
+A spec (``format_version: 1``) names its recipes (paths relative to the spec file; an entry may
+instead be ``{recipe: PATH, set: {key: value}, seeds: [...]}``, overrides and seeds of its own,
+for a set of runs whose budgets differ per task), a ``grid``
 of override keys to value lists (their Cartesian product), ``variants`` (override sets taken
 together, for values that only make sense as a pair, like a loss ratio) and the seeds. Each grid point gets
 its own recipe name, ``<recipe name>-<key><value>…``, so its runs land in their own folder and
@@ -19,7 +21,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, NamedTuple
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -30,16 +32,38 @@ from difo_cli.files import held_by, lock_holder, try_lock, write_error
 from difo_cli.recipes import Recipe
 from difo_cli.runs import RunDir
 
+Seeds = Annotated[list[Annotated[int, Field(ge=0, lt=2**32)]], Field(min_length=1)]
+
+
+class SweepEntry(BaseModel):
+    """One recipe with overrides (``set``, tagged into its points' names like the grid's) and
+    seeds (unset: the spec's) of its own."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    recipe: str
+    set: dict[str, Any] = {}
+    seeds: Seeds | None = None
+
 
 class SweepSpec(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     format_version: Literal[1] = 1
     name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$", max_length=200)
-    recipes: Annotated[list[str], Field(min_length=1)]
+    recipes: Annotated[list[str | SweepEntry], Field(min_length=1)]
     grid: dict[str, Annotated[list[Any], Field(min_length=1)]] = {}
     variants: Annotated[list[dict[str, Any]], Field(min_length=1)] = [{}]
-    seeds: Annotated[list[Annotated[int, Field(ge=0, lt=2**32)]], Field(min_length=1)] = [0]
+    seeds: Seeds = [0]
+
+    def entries(self) -> list[SweepEntry]:
+        return [SweepEntry(recipe=r) if isinstance(r, str) else r for r in self.recipes]
+
+
+class GridPoint(NamedTuple):
+    recipe: Recipe
+    overrides: tuple[str, ...]
+    seeds: list[int]
 
 
 @dataclass(frozen=True)
@@ -77,23 +101,25 @@ def _tag(overrides: tuple[str, ...]) -> str:
     return "-".join(parts)
 
 
-def grid_points(spec: SweepSpec, spec_path: Path, extra: tuple[str, ...] = ()
-                ) -> list[tuple[Recipe, tuple[str, ...]]]:
-    """Every (recipe, overrides) of the sweep, validated before anything runs; ``extra``
-    (``--set``) applies to every point, under the grid's own keys."""
+def grid_points(spec: SweepSpec, spec_path: Path, extra: tuple[str, ...] = ()) -> list[GridPoint]:
+    """Every (recipe, overrides, seeds) of the sweep, validated before anything runs; ``extra``
+    (``--set``) applies to every point, under the entries' and the grid's own keys."""
     keys = list(spec.grid)
     combos = [tuple(_override(k, v) for k, v in variant.items())
               + tuple(_override(k, v) for k, v in zip(keys, values, strict=True))
               for variant in spec.variants
               for values in itertools.product(*(spec.grid[k] for k in keys))]
     points = []
-    for ref in spec.recipes:
-        path = (spec_path.parent / ref).resolve()
+    for entry in spec.entries():
+        path = (spec_path.parent / entry.recipe).resolve()
         base = recipes.load(path)
-        for overrides in combos:
+        own = tuple(_override(k, v) for k, v in entry.set.items())
+        for combo in combos:
+            overrides = own + combo
             name = f"{base.name}-{_tag(overrides)}" if overrides else base.name
-            points.append((recipes.load(path, [*extra, *overrides, f"name={name}"]), overrides))
-    names = [r.name for r, _ in points]
+            recipe = recipes.load(path, [*extra, *overrides, f"name={name}"])
+            points.append(GridPoint(recipe, overrides, list(entry.seeds or spec.seeds)))
+    names = [p.recipe.name for p in points]
     if len(set(names)) != len(names):
         raise RecipeError(f"{spec_path}: two grid points share a recipe name; give the recipes "
                           "different names")
@@ -102,9 +128,9 @@ def grid_points(spec: SweepSpec, spec_path: Path, extra: tuple[str, ...] = ()
 
 def plan(spec: SweepSpec, spec_path: Path, runs_root: Path, extra: tuple[str, ...] = ()) -> list[SweepPoint]:
     out = []
-    for recipe, overrides in grid_points(spec, spec_path, extra):
+    for recipe, overrides, seeds in grid_points(spec, spec_path, extra):
         existing = _runs_by_seed(runs_root / recipe.name)
-        for seed in spec.seeds:
+        for seed in seeds:
             runs = existing.get(seed, [])
             finished = [r for r in runs if r.status() == "finished"]
             resumable = [r for r in runs if r.status() in ("stopped", "failed") and r.has_resume_point()]

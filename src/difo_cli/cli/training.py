@@ -187,7 +187,7 @@ def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where) -> 
 
     spec = load_spec(spec_path)
     if not dry_run:
-        check_not_swept(where.runs, [r.name for r, _ in grid_points(spec, spec_path, tuple(sets))])
+        check_not_swept(where.runs, [p.recipe.name for p in grid_points(spec, spec_path, tuple(sets))])
     points = plan(spec, spec_path, where.runs, tuple(sets))
     todo = [pt for pt in points if pt.action != "skip"]
     if dry_run:  # a dry run may plan a sweep whose demos are still to be collected
