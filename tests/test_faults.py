@@ -188,7 +188,7 @@ def test_ctrl_c_stops_a_sweep_and_a_second_sweep_of_it_is_refused(tmp_path: Path
     runs = tmp_path / "runs"
     spec = tmp_path / "sweep.yaml"
     spec.write_text(f"format_version: 1\nname: tiny\nrecipes: [{SINE}]\n"
-                    "grid: {budget.env_steps: [2048], checkpoint.every: [100000]}\nseeds: [0, 1]\n")
+                    "grid: {budget.env_steps: [8192], checkpoint.every: [100000]}\nseeds: [0, 1]\n")
     cmd = difo("sweep", str(spec), "--jobs", "2", "--runs", str(runs), *sets())
     first = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                              start_new_session=True, env={**os.environ, "COLUMNS": "250"})
@@ -212,7 +212,7 @@ def test_ctrl_c_stops_a_sweep_and_a_second_sweep_of_it_is_refused(tmp_path: Path
     assert f"({len(stopped)} resumed)" in again.stdout
     for run in RunDir.find(runs):
         steps = [r["env_steps"] for r in run.metrics()]
-        assert run.meta()["status"] == "finished" and steps == sorted(set(steps)) and steps[-1] == 2048
+        assert run.meta()["status"] == "finished" and steps == sorted(set(steps)) and steps[-1] == 8192
     assert len(RunDir.find(runs)) == 2
 
 
