@@ -9,7 +9,7 @@ from conftest import ROOT, SMOKE, run_episode
 
 from difo_cli import recipes
 from difo_cli.data import ObsSpace, load_demos
-from difo_cli.diffusion.unet2d import ConditionalUNet2D, center_crop, random_crop
+from difo_cli.diffusion.unet2d import ConditionalUNet2D, center_crop, random_crop, random_resized_crop
 from difo_cli.envs.collect import EXPERTS
 from difo_cli.envs.registry import get_task, make_env
 from difo_cli.methods.base import PixelNormalizer, TransitionBatch
@@ -186,6 +186,28 @@ def test_condition_crop_is_a_translation_of_each_image() -> None:
         offsets.add(found)
     assert len(offsets) > 1  # offsets are drawn per image
     torch.testing.assert_close(center_crop(x, 2), x[..., 1:7, 1:7])
+
+
+def test_the_authors_crop_zooms_one_region_for_the_whole_batch() -> None:
+    """``resized`` is the authors' RandomResizedCrop: every image of a batch gets the same region
+    (a per-image draw would differ), regions vary in size (a zoom, not a shift: a ramp's crop
+    spans a share of its range) and come back at (H − margin) × (W − margin)."""
+    ramp = torch.linspace(0, 1, 64).repeat(64, 1)  # 0 at the left edge, 1 at the right
+    x = torch.stack([ramp, ramp.T])[None].repeat(8, 1, 1, 1)
+    torch.manual_seed(0)
+    spans = []
+    for _ in range(40):
+        out = random_resized_crop(x, 10)
+        assert out.shape == (8, 2, 54, 54)
+        assert torch.equal(out, out[:1].expand_as(out))  # one region for all 8 images
+        spans.append(float(out[0, 0].max() - out[0, 0].min()))
+    assert min(spans) < 0.5 < max(spans)  # small regions zoomed in, large ones nearly whole
+
+    net = ConditionalUNet2D((1, 64, 64), (2, 64, 64), (4, 8), 4, 1, 16, condition_crop=10,
+                            crop_mode="resized").eval()
+    whole = net._crop(x, random=False)  # at reward time: the whole frame, resized
+    assert whole.shape == (8, 2, 54, 54) and float(whole[0, 0].max() - whole[0, 0].min()) > 0.95
+    torch.testing.assert_close(net._crop(x, random=False), whole)
 
 
 @pytest.mark.parametrize("time_scale_shift", ["default", "scale_shift"])

@@ -13,7 +13,10 @@ this CPU (5.3 s against 3.5 s for 256 rows, one thread).
 
 from __future__ import annotations
 
+import math
+
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 
@@ -52,6 +55,34 @@ def random_crop(x: torch.Tensor, margin: int) -> torch.Tensor:
     return x[batch, channel, rows[:, None, :, None], cols[:, None, None, :]]
 
 
+def random_resized_crop(x: torch.Tensor, margin: int, scale: tuple[float, float] = (0.08, 1.0),
+                        ratio: tuple[float, float] = (3 / 4, 4 / 3)) -> torch.Tensor:
+    """The authors' augmentation (official notes §1.8): one region for the whole batch, of a
+    random share ``scale`` of the area and aspect ratio ``ratio`` (log-uniform), resized to
+    (H − margin, W − margin); after 10 misses, the largest centred region within ``ratio``
+    (torchvision's ``RandomResizedCrop`` rule)."""
+    h, w = x.shape[-2:]
+    for _ in range(10):
+        area = h * w * float(torch.empty(1).uniform_(*scale))
+        aspect = math.exp(float(torch.empty(1).uniform_(math.log(ratio[0]), math.log(ratio[1]))))
+        ch, cw = round(math.sqrt(area / aspect)), round(math.sqrt(area * aspect))
+        if 0 < ch <= h and 0 < cw <= w:
+            top = int(torch.randint(0, h - ch + 1, (1,)))
+            left = int(torch.randint(0, w - cw + 1, (1,)))
+            break
+    else:
+        aspect = min(max(w / h, ratio[0]), ratio[1])
+        ch, cw = (h, round(h * aspect)) if w / h > aspect else (round(w / aspect), w)
+        top, left = (h - ch) // 2, (w - cw) // 2
+    return resize(x[..., top : top + ch, left : left + cw], margin, (h, w))
+
+
+def resize(x: torch.Tensor, margin: int, full: tuple[int, int]) -> torch.Tensor:
+    """``x`` resized (bilinear, antialiased) to (H − margin, W − margin) of the ``full`` frame."""
+    return F.interpolate(x, size=(full[0] - margin, full[1] - margin), mode="bilinear",
+                         align_corners=False, antialias=True)
+
+
 def center_crop(x: torch.Tensor, margin: int) -> torch.Tensor:
     top = margin // 2
     return x[..., top : top + x.shape[-2] - margin, top : top + x.shape[-1] - margin]
@@ -70,25 +101,24 @@ class ConditionalUNet2D(nn.Module):
     group): at initialisation the output barely depends on t or the label (issue 29,
     ``docs/benchmarks.md``).
 
-    ``condition_crop`` > 0 crops that many pixels off the condition: at a random offset per
-    image in training (and at reward time too with ``crop_at_reward``, as the authors do),
-    centred otherwise, so rewards stay deterministic by default.
+    ``condition_crop`` > 0 takes the condition to (H − ``condition_crop``) × (W −
+    ``condition_crop``), randomly in training (and at reward time too with ``crop_at_reward``,
+    as the authors do), so rewards stay deterministic by default. ``crop_mode`` is how:
 
-    This is a different augmentation from the authors' (official notes §1.8). Theirs is
-    torchvision's ``RandomResizedCrop`` to (H − 10) × (W − 10): a random region of 8–100 % of
-    the image's area with aspect ratio 3/4–4/3, resized to that size — a random zoom and
-    stretch as well as a shift — drawn once for the whole batch and applied at reward time too.
-    Here it is a translation only (a random shift, as in DrQ, but cropping instead of padding):
-    a window of the fixed size (H − ``condition_crop``) × (W − ``condition_crop``) at an offset
-    drawn per image, never rescaled, so the condition keeps its pixel scale (on a 64 × 64 frame
-    a scale-0.08 crop of theirs blows an 18 × 18 patch up to 54 × 54), and centred at reward
-    time unless ``crop_at_reward``.
+    - ``translate`` (difo's default): a window of that size at a random offset per image, never
+      rescaled (a random shift, as in DrQ, but cropping instead of padding), so the condition
+      keeps its pixel scale; centred when not random.
+    - ``resized``: the authors' (official notes §1.8), torchvision's ``RandomResizedCrop`` — a
+      region of 8–100 % of the area, aspect 3/4–4/3, resized to that size (on a 64 × 64 frame a
+      scale-0.08 region is an 18 × 18 patch blown up to 54 × 54), one region for the whole
+      batch; the whole frame resized when not random.
     """
 
     def __init__(
         self, x_shape: tuple[int, int, int], cond_shape: tuple[int, int, int] | None,
         block_channels: tuple[int, ...], groups: int, layers_per_block: int, cond_dim: int,
         condition_crop: int = 0, crop_at_reward: bool = False, time_scale_shift: str = "default",
+        crop_mode: str = "translate",
     ) -> None:
         super().__init__()
         from diffusers import UNet2DModel  # 3 s to import: only when a pixel model is built
@@ -103,7 +133,9 @@ class ConditionalUNet2D(nn.Module):
             resnet_time_scale_shift=time_scale_shift,
         )
         self.label_table = nn.Embedding(2, emb_dim)
-        self.crop, self.crop_at_reward = condition_crop, crop_at_reward
+        if crop_mode not in ("translate", "resized"):
+            raise ValueError(f"crop_mode must be translate or resized, not {crop_mode!r}")
+        self.crop, self.crop_at_reward, self.crop_mode = condition_crop, crop_at_reward, crop_mode
         self.condition: nn.Module | None = None
         if cond_shape is not None:
             c, h, w = cond_shape
@@ -123,8 +155,13 @@ class ConditionalUNet2D(nn.Module):
                              "this denoiser was built without a condition shape: cond must be None")
         if self.condition is not None and cond is not None:
             if self.crop:
-                cond = (random_crop(cond, self.crop) if self.training or self.crop_at_reward
-                        else center_crop(cond, self.crop))
+                cond = self._crop(cond, random=self.training or self.crop_at_reward)
             emb = emb + self.condition(cond.contiguous(memory_format=torch.channels_last))
         x_t = x_t.contiguous(memory_format=torch.channels_last)
         return self.unet(x_t, t, class_labels=emb).sample  # type: ignore[operator]
+
+    def _crop(self, cond: torch.Tensor, random: bool) -> torch.Tensor:
+        if self.crop_mode == "resized":
+            full = (cond.shape[-2], cond.shape[-1])
+            return random_resized_crop(cond, self.crop) if random else resize(cond, self.crop, full)
+        return random_crop(cond, self.crop) if random else center_crop(cond, self.crop)

@@ -99,8 +99,11 @@ class PixelDenoiserConfig(BaseModel):
         default=16, description="Width of the CNN encoding of s (the authors' encoder_hid_dim)."
     )
     condition_crop: Annotated[int, Field(ge=0)] = Field(
-        default=0, description="Pixels randomly cropped off s in training: a translation crop (the "
-        "authors' RandomResizedCrop to (H−10)×(W−10) also rescales)."
+        default=0, description="s is randomly cropped to (H − this) × (W − this) in training."
+    )
+    condition_crop_mode: Literal["translate", "resized"] = Field(
+        default="translate", description="translate: a shifted window per image; resized: the "
+        "authors' RandomResizedCrop (scale 0.08–1, one region per batch), resized to that size."
     )
     crop_at_reward: bool = Field(default=False, description="Random crops at reward time too.")
     unet_time_scale_shift: Literal["default", "scale_shift"] = Field(
@@ -127,7 +130,7 @@ def build_denoiser(
     return ConditionalUNet2D(
         x_shape, cond_shape, tuple(config.unet_channels), config.unet_groups,  # type: ignore[arg-type]
         config.unet_layers_per_block, config.condition_dim, config.condition_crop, config.crop_at_reward,
-        config.unet_time_scale_shift,
+        config.unet_time_scale_shift, config.condition_crop_mode,
     )
 
 
