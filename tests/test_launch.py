@@ -74,7 +74,7 @@ RESUMABLE = {
     "sac": ("sine-difo", [], "env_steps", 4096, 1024, 512, 1600),
     "ppo": ("sine-difo", [PPO], "env_steps", 4096, 1024, 512, 1600),
     "bco": ("sine-bco", [], "env_steps", 8192, 2048, 1024, 3000),
-    "bc": ("sine-bc", ["log_every=500"], "batches", 12000, 3000, 1500, 4000),
+    "bc": ("sine-bc", ["log_every=250"], "batches", 6000, 1500, 750, 2000),
 }
 
 
@@ -85,7 +85,8 @@ def test_killed_run_resumes_to_its_budget_without_duplicate_rows(case: str, tmp_
 
     name, extra, unit, budget, every, eval_every, kill_past = RESUMABLE[case]
     runs = tmp_path / "runs"
-    overrides = [f"budget.{unit}={budget}", f"checkpoint.every={every}", f"eval.every={eval_every}", *extra]
+    overrides = [f"budget.{unit}={budget}", f"checkpoint.every={every}", f"eval.every={eval_every}",
+                 "torch_threads=1", *extra]  # one thread: the other pytest worker has the other core
     cmd = difo("train", str(SMOKE / f"{name}.yaml"), "--runs", str(runs),
                *[a for o in overrides for a in ("--set", o)])
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -19,7 +19,11 @@ def curve_error(actions: np.ndarray, s: np.ndarray) -> float:
 
 
 def test_difo_policy_lands_on_the_sine_curve(tmp_path: Path) -> None:
-    recipe = recipes.load(ROOT / "recipes" / "sine.yaml", ["eval.every=100000", "eval.episodes=50"])
+    """The quickstart recipe at 24k of its 64k env steps (about 2 min here, not 5): already
+    ~4× closer to the curve than a random policy (measured: 0.25 and 0.14 of its error, seeds
+    0 and 1; 16k only just passes)."""
+    recipe = recipes.load(ROOT / "recipes" / "sine.yaml",
+                          ["budget.env_steps=24000", "eval.every=100000", "eval.episodes=50"])
     run, _ = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
     agent = load_policy(run, "last")
     s = np.linspace(0, 1, 2001, dtype=np.float32)[:, None]
