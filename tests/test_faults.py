@@ -5,6 +5,7 @@ resume point falls back to the one before; two writers never share a run directo
 
 from __future__ import annotations
 
+import ctypes
 import json
 import os
 import resource
@@ -49,6 +50,21 @@ def wait_for(condition: Callable[[], bool], what: str, timeout: float = 180) -> 
     while not condition():
         assert time.monotonic() < deadline, f"timed out waiting for {what}"
         time.sleep(0.05)
+
+
+def stopped(pid: int) -> bool:
+    """Every thread of ``pid`` stopped (SIGSTOP takes effect after ``kill`` returns)."""
+    tasks = list(Path(f"/proc/{pid}/task").glob("*/stat"))
+    return bool(tasks) and all(t.read_text().rsplit(")", 1)[1].split()[0] == "T" for t in tasks)
+
+
+def to_main_thread(pid: int, signum: int) -> None:
+    """Send ``signum`` to the main thread of ``pid`` (tgkill), where Python runs its handlers.
+    Sent to the process, a signal may be taken by another thread, whose C handler then runs
+    late enough for the main thread to reach a safe point in between."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.tgkill(pid, pid, signum) != 0:
+        raise OSError(ctypes.get_errno(), f"tgkill({pid}, {signum})")
 
 
 def last_step(runs: Path) -> int:
@@ -144,8 +160,9 @@ def test_a_second_signal_stops_at_once(tmp_path: Path) -> None:
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     wait_for(lambda: last_step(runs) >= 128 or proc.poll() is not None, "the first rows")
     os.kill(proc.pid, signal.SIGSTOP)
-    os.kill(proc.pid, signal.SIGINT)
-    os.kill(proc.pid, signal.SIGTERM)
+    wait_for(lambda: stopped(proc.pid), "the process to stop", timeout=10)
+    to_main_thread(proc.pid, signal.SIGINT)
+    to_main_thread(proc.pid, signal.SIGTERM)
     os.kill(proc.pid, signal.SIGCONT)  # both are handled at once: SIGINT first, then SIGTERM
     out, err = proc.communicate(timeout=60)
     (run,) = RunDir.find(runs)
