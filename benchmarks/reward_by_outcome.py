@@ -1,6 +1,7 @@
 """What a trained policy is rewarded for (issue 29): a run's checkpoint (its policy and its
-discriminator), the policy sampled as in training, and the learned reward per episode step of
-the episodes that end in success beside those that do not, with the demos' own reward per step.
+discriminator), the policy sampled as in training (or its mean action, ``--deterministic``), and
+the learned reward per episode step of the episodes that end in success beside those that do
+not, with the demos' own reward per step.
 
     python benchmarks/reward_by_outcome.py RUN --checkpoint at-40pct --episodes 48
 
@@ -12,13 +13,14 @@ leaves the failure to the RL side. Prints one row per block of episode steps.
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from difo_cli.rl.agents import make_vec_env
-from difo_cli.runs import RunDir
+from difo_cli.runs import RunDir, seed_everything
 from difo_cli.workflows.analysis import load_discriminator
 from difo_cli.workflows.evaluation import load_policy
 from difo_cli.workflows.inputs import task_of
@@ -26,10 +28,17 @@ from difo_cli.workflows.inputs import task_of
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def rollouts(run: RunDir, checkpoint: str, episodes: int, n_envs: int, seed: int
-             ) -> tuple[list[np.ndarray], list[bool], np.ndarray]:
-    """(each finished episode's reward per step, whether it ended in success, the demos'
-    reward per step, by step of their trajectories, averaged over them)."""
+@dataclass
+class Episode:
+    rewards: np.ndarray  # the learned reward of each step
+    success: bool  # at its end, as training counts it
+    first_success: int | None  # the first step whose info says success
+
+
+def rollouts(run: RunDir, checkpoint: str, episodes: int, n_envs: int, seed: int,
+             deterministic: bool = False) -> tuple[list[Episode], np.ndarray]:
+    """(the first ``episodes`` episodes to finish, the demos' reward per step of their
+    trajectories, averaged over them)."""
     _, demos, model = load_discriminator(run, checkpoint, ROOT / "datasets")
     agent = load_policy(run, checkpoint, 1, seed)
     device = str(next(model.parameters()).device)
@@ -41,13 +50,13 @@ def rollouts(run: RunDir, checkpoint: str, episodes: int, n_envs: int, seed: int
                              torch.as_tensor(terminals, device=device))
         return r.float().cpu().numpy()
 
-    rewards: list[np.ndarray] = []
-    success: list[bool] = []
+    done: list[Episode] = []
     running: list[list[float]] = [[] for _ in range(n_envs)]
+    first: list[int | None] = [None] * n_envs
     obs = np.asarray(venv.reset())
     try:
-        while len(rewards) < episodes:
-            actions, _ = agent.predict(obs, deterministic=False)
+        while len(done) < episodes:
+            actions, _ = agent.predict(obs, deterministic=deterministic)
             new_obs, _, dones, infos = venv.step(actions)
             next_obs = np.array(new_obs, copy=True)
             terminals = np.zeros(n_envs, np.float32)
@@ -56,10 +65,12 @@ def rollouts(run: RunDir, checkpoint: str, episodes: int, n_envs: int, seed: int
                 terminals[i] = not infos[i].get("TimeLimit.truncated", False)
             for i, r in enumerate(reward(obs, next_obs, terminals)):
                 running[i].append(float(r))
+                if first[i] is None and infos[i].get("is_success", False):
+                    first[i] = len(running[i]) - 1
                 if dones[i]:
-                    rewards.append(np.asarray(running[i]))
-                    success.append(bool(infos[i].get("is_success", False)))
-                    running[i] = []
+                    done.append(Episode(np.asarray(running[i]), bool(infos[i].get("is_success", False)),
+                                        first[i]))
+                    running[i], first[i] = [], None
             obs = np.asarray(new_obs)
     finally:
         venv.close()
@@ -68,7 +79,7 @@ def rollouts(run: RunDir, checkpoint: str, episodes: int, n_envs: int, seed: int
             agent_env.close()
     demo = [reward(t.obs[:-1], t.obs[1:], np.zeros(len(t.obs) - 1, np.float32)) for t in demos.trajectories]
     length = min(len(d) for d in demo)
-    return rewards[:episodes], success[:episodes], np.mean([d[:length] for d in demo], axis=0)
+    return done[:episodes], np.mean([d[:length] for d in demo], axis=0)
 
 
 def block_means(episodes: list[np.ndarray], block: int, horizon: int) -> list[float]:
@@ -88,17 +99,24 @@ def main() -> None:
     parser.add_argument("--envs", type=int, default=8)
     parser.add_argument("--block", type=int, default=10, help="episode steps per row")
     parser.add_argument("--seed", type=int, default=12345)
+    parser.add_argument("--deterministic", action="store_true",
+                        help="the policy's mean action, as evaluation runs it")
     args = parser.parse_args()
     torch.set_num_threads(1)
+    seed_everything(args.seed)  # the sampled actions and the reward's noise
     run = RunDir.open(args.run)
-    rewards, success, demo = rollouts(run, args.checkpoint, args.episodes, args.envs, args.seed)
-    won = [r for r, s in zip(rewards, success, strict=True) if s]
-    lost = [r for r, s in zip(rewards, success, strict=True) if not s]
-    horizon = max(len(r) for r in rewards)
-    print(f"{run.path.name} {args.checkpoint}: {len(rewards)} episodes, {len(won)} successful "
-          f"({len(won) / len(rewards):.0%}); reward per step, mean over the episode: successful "
-          f"{np.mean(np.concatenate(won)) if won else float('nan'):.3f}, failed "
-          f"{np.mean(np.concatenate(lost)) if lost else float('nan'):.3f}, demos {demo.mean():.3f}")
+    episodes, demo = rollouts(run, args.checkpoint, args.episodes, args.envs, args.seed,
+                              args.deterministic)
+    won = [e.rewards for e in episodes if e.success]
+    lost = [e.rewards for e in episodes if not e.success]
+    firsts = [e.first_success for e in episodes if e.success and e.first_success is not None]
+    horizon = max(len(e.rewards) for e in episodes)
+    actions = "mean" if args.deterministic else "sampled"
+    print(f"{run.path.name} {args.checkpoint} ({actions} actions): {len(episodes)} episodes, "
+          f"{len(won)} successful ({len(won) / len(episodes):.0%}, first success at step "
+          f"{np.median(firsts) if firsts else float('nan'):.0f}, median); reward per step, mean over "
+          f"the episode: successful {np.mean(np.concatenate(won)) if won else float('nan'):.3f}, "
+          f"failed {np.mean(np.concatenate(lost)) if lost else float('nan'):.3f}, demos {demo.mean():.3f}")
     columns = [block_means(won, args.block, horizon), block_means(lost, args.block, horizon),
                block_means([demo], args.block, horizon)]
     print(f"{'steps':>9} {'successful':>10} {'failed':>10} {'demos':>10}")
