@@ -334,6 +334,9 @@ def test_a_departure_is_listed_only_for_runs_whose_recipe_holds_it(tmp_path: Pat
     holds it."""
     results = tmp_path / "results"
     shutil.copytree(RESULTS / "carracing", results / "carracing")
+    for run in (results / "carracing").glob("*__difo__*"):  # issue 29's own run at 1e-3 goes
+        if yaml.safe_load((run / "recipe.yaml").read_text())["method"]["disc_lr"] != 1e-4:
+            shutil.rmtree(run)
     assert invoke("report", str(results), "--out", str(tmp_path / "before"))[0] == 0
     assert "method.disc_lr" not in (tmp_path / "before" / "carracing.md").read_text()
     run = next(p for p in (results / "carracing").iterdir() if "__difo__" in p.name)
