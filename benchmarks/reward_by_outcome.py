@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 from difo_cli.rl.agents import make_vec_env
+from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv
 from difo_cli.runs import RunDir, seed_everything
 from difo_cli.workflows.analysis import load_discriminator
 from difo_cli.workflows.evaluation import load_policy
@@ -42,28 +43,22 @@ def rollouts(run: RunDir, checkpoint: str, episodes: int, n_envs: int, seed: int
     _, demos, model = load_discriminator(run, checkpoint, ROOT / "datasets")
     agent = load_policy(run, checkpoint, 1, seed)
     device = str(next(model.parameters()).device)
-    venv = make_vec_env(task_of(run.recipe()), n_envs, seed)
 
-    def reward(obs: np.ndarray, next_obs: np.ndarray, terminals: np.ndarray) -> np.ndarray:
+    def reward(obs: torch.Tensor, next_obs: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
         with torch.no_grad():
-            r = model.reward(torch.as_tensor(obs, device=device), torch.as_tensor(next_obs, device=device),
-                             torch.as_tensor(terminals, device=device))
-        return r.float().cpu().numpy()
+            return model.reward(obs, next_obs, terminals).float()
 
+    # The wrapper training uses with PPO: the same next state at an episode's end, the same terminals.
+    venv = LearnedRewardVecEnv(make_vec_env(task_of(run.recipe()), n_envs, seed), reward, 1, device)
     done: list[Episode] = []
     running: list[list[float]] = [[] for _ in range(n_envs)]
     first: list[int | None] = [None] * n_envs
-    obs = np.asarray(venv.reset())
+    obs = venv.reset()
     try:
         while len(done) < episodes:
             actions, _ = agent.predict(obs, deterministic=deterministic)
-            new_obs, _, dones, infos = venv.step(actions)
-            next_obs = np.array(new_obs, copy=True)
-            terminals = np.zeros(n_envs, np.float32)
-            for i in np.flatnonzero(dones):
-                next_obs[i] = infos[i]["terminal_observation"]
-                terminals[i] = not infos[i].get("TimeLimit.truncated", False)
-            for i, r in enumerate(reward(obs, next_obs, terminals)):
+            obs, rewards, dones, infos = venv.step(actions)
+            for i, r in enumerate(rewards):
                 running[i].append(float(r))
                 if first[i] is None and infos[i].get("is_success", False):
                     first[i] = len(running[i]) - 1
@@ -71,13 +66,13 @@ def rollouts(run: RunDir, checkpoint: str, episodes: int, n_envs: int, seed: int
                     done.append(Episode(np.asarray(running[i]), bool(infos[i].get("is_success", False)),
                                         first[i]))
                     running[i], first[i] = [], None
-            obs = np.asarray(new_obs)
     finally:
         venv.close()
         agent_env = agent.get_env()
         if agent_env is not None:
             agent_env.close()
-    demo = [reward(t.obs[:-1], t.obs[1:], np.zeros(len(t.obs) - 1, np.float32)) for t in demos.trajectories]
+    demo = [reward(*(torch.as_tensor(a, device=device) for a in (t.obs[:-1], t.obs[1:])),
+                   torch.zeros(len(t.obs) - 1, device=device)).cpu().numpy() for t in demos.trajectories]
     length = min(len(d) for d in demo)
     return done[:episodes], np.mean([d[:length] for d in demo], axis=0)
 
