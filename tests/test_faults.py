@@ -171,6 +171,71 @@ def test_a_second_signal_stops_at_once(tmp_path: Path) -> None:
     assert run.meta()["status"] == "stopped" and not run.has_resume_point()
 
 
+PPO_SINE = ("rl={algo: ppo, n_envs: 4, n_steps: 16, batch_size: 32, n_epochs: 2, "
+            "net_arch: [32, 32], disc_buffer_size: 1000}")  # rollouts of 64 env steps
+
+
+@pytest.mark.parametrize(("during", "held"), [("rollout", 256), ("update", 256), ("update", 320)])
+def test_a_ppo_run_stopped_between_safe_points_writes_the_point_it_holds(
+        during: str, held: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A PPO round lasts minutes on the pixel tasks, and its only safe point is the rollout's
+    start (here every 64 env steps). SIGTERM in the rollout from ``held`` stops the run at once;
+    in the update after it (which outlasts the grace), when the grace runs out. Either way the
+    run stops at a resume point at ``held``, the one it held, though none was due on the
+    schedule; its copy of the last checkpoint is the evaluation's at 256, also when the round
+    from 320 evaluated again at 384 before the stop. Resumed, the rows up to ``held`` are an
+    uninterrupted run's, and the run goes on to its budget."""
+    import threading
+
+    from stable_baselines3 import PPO
+
+    from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv
+
+    if threading.current_thread() is not threading.main_thread():
+        pytest.skip("signal handlers need the main thread")
+    recipe = recipes.load(SINE, [*FIXED, PPO_SINE, "budget.env_steps=512", "checkpoint.every=100000",
+                                 "eval.every=128"])
+    whole, _ = training.train(recipe, 0, tmp_path / "whole", DATASETS, "pytest")
+
+    if during == "rollout":
+        step_wait, vec_steps = LearnedRewardVecEnv.step_wait, [0]
+
+        def stepping(self: LearnedRewardVecEnv) -> Any:
+            vec_steps[0] += 1
+            if vec_steps[0] == (held + 24) // 4:  # 4 envs: env step held + 24, mid-rollout
+                os.kill(os.getpid(), signal.SIGTERM)
+            return step_wait(self)
+
+        monkeypatch.setattr(LearnedRewardVecEnv, "step_wait", stepping)
+    else:
+        update = PPO.train
+
+        def updating(self: PPO) -> None:
+            if self.num_timesteps == held + 64:  # the update after the rollout from held
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(5)
+            update(self)
+
+        monkeypatch.setattr(PPO, "train", updating)
+    start = time.monotonic()
+    with stopping.stop_on_signals(grace_s=30 if during == "rollout" else 0.5), \
+            pytest.raises(stopping.RunStopped) as stop:
+        training.train(recipe, 0, tmp_path / "runs", DATASETS, "pytest")
+    monkeypatch.undo()
+    (run,) = RunDir.find(tmp_path / "runs")
+    resume = run.checkpoint_dir("resume")
+    assert stop.value.step == held and time.monotonic() - start < 25, stop.value.message
+    assert json.loads((resume / "state.json").read_text())["step"] == held
+    assert json.loads((resume / "last" / "trainer_state.json").read_text())["env_steps"] == 256
+    assert run.meta()["status"] == "stopped"
+
+    training.resume(run, DATASETS, "pytest")
+    steps = [r["env_steps"] for r in run.metrics()]
+    assert steps == list(range(64, 513, 64)) and run.meta()["status"] == "finished"
+    before = [r for r in whole.metrics() if r["env_steps"] <= held]
+    assert comparable(run.metrics())[: len(before)] == comparable(before)
+
+
 @pytest.mark.slow
 def test_sigterm_to_one_seed_under_jobs_stops_that_seed_only(tmp_path: Path) -> None:
     runs = tmp_path / "runs"

@@ -4,9 +4,11 @@ resume point (a logout or a shutdown sends SIGTERM to every process of the sessi
 The first signal only asks: the trainer stops at its next safe point (the start of a rollout,
 between BC's batches, between BCO's iterations), writes a resume point there and raises
 :class:`RunStopped`. If no safe point comes within the grace time (a long evaluation, a huge
-replay buffer to write), or a second signal arrives, :class:`RunStopped` is raised at once,
-wherever the process is, as the default handlers would stop it; the previous resume point is
-whole, since every write is atomic.
+replay buffer to write), :class:`LateStop` is raised at once, wherever the process is; a trainer
+that holds a copy of its last safe point's resume point (a PPO run, whose safe points are
+minutes apart) writes that one then. A second signal raises :class:`RunStopped` at once and
+writes nothing, as the default handlers would stop it; the previous resume point is whole,
+since every write is atomic.
 
 Handlers are installed only by :func:`stop_on_signals` (the CLI and the launcher's workers), so
 code that trains in a library call or a test keeps Python's defaults.
@@ -46,6 +48,10 @@ class RunStopped(BaseException):
         return 128 + self.signum
 
 
+class LateStop(RunStopped):
+    """No safe point came within the grace time after the first signal."""
+
+
 _asked: int | None = None  # the signal that asked for a stop, once one has
 _signalled = False  # a signal reached this process itself (not only a launcher's request)
 _grace_s: float | None = GRACE_S
@@ -83,7 +89,7 @@ def _on_signal(signum: int, frame: Any) -> None:
 
 
 def _on_deadline(signum: int, frame: Any) -> None:
-    raise RunStopped(_asked or signal.SIGTERM, why=f"no safe point within {_grace_s:g} s")
+    raise LateStop(_asked or signal.SIGTERM, why=f"no safe point within {_grace_s:g} s")
 
 
 @contextmanager

@@ -1,15 +1,24 @@
 """The SB3 loop every online method shares: the agent collects a rollout, difo's round runs
 at its end (through a callback), and the agent updates, until the schedule's total. A subclass
 gives the reward source and adds its own work to the round (the adversarial methods: the
-discriminator's steps), its metrics, checkpointed modules and resume state."""
+discriminator's steps), its metrics, checkpointed modules and resume state.
+
+A rollout's start is the safe point for a stop. A PPO round (a rollout of thousands of env
+steps, the discriminator's steps, then epochs of updates) lasts from 40 s to minutes, so a PPO
+run holds a copy of the resume point at each rollout's start and writes it when asked to stop
+before the next one: at once during the rollout, which changes none of what it holds, or when
+the grace time runs out during the update. SAC's rounds are a few env steps long: its next
+safe point always comes in time."""
 
 from __future__ import annotations
 
 from typing import Any
 
+from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from torch import nn
 
+from difo_cli import stopping
 from difo_cli.methods.context import ResumePoint, TrainContext
 from difo_cli.methods.recording import RESUME_STREAM, Recorder, mean_or_nan
 from difo_cli.methods.resume import agent_state, restore_agent
@@ -26,6 +35,7 @@ class OnlineTrainer:
         self.recorder, self.source = recorder, source
         self.agent, self.venv = source.agent, source.venv
         self.resumed = False
+        self.holds_resume_point = isinstance(self.agent, PPO)
 
     def before_learning(self) -> None:
         """Called once, before the first round of a run that is not resumed."""
@@ -78,8 +88,18 @@ class OnlineTrainer:
     def resume_point(self) -> ResumePoint:
         """Taken at the start of a rollout, when the previous round (its agent update too) is
         complete."""
-        arrays, state = self.source.state()
-        return ResumePoint({"agent": agent_state(self.agent), **self.extra_state()}, arrays, state)
+        return ResumePoint(self.resume_tensors(), *self.source.state())
+
+    def resume_tensors(self) -> dict[str, Any]:
+        return {"agent": agent_state(self.agent), **self.extra_state()}
+
+    def at_rollout_start(self) -> None:
+        """The safe point: a resume point if one is due (or a stop was asked for), then, for PPO,
+        this point held in memory until the next."""
+        steps = self.agent.num_timesteps
+        self.recorder.checkpoint_if_due(steps, self)
+        if self.holds_resume_point:
+            self.recorder.hold(steps, self.resume_tensors(), self.source.state)
 
     def restore(self) -> None:
         """Continue from the sink's resume point."""
@@ -100,8 +120,13 @@ class OnlineTrainer:
             self.before_learning()
         remaining = self.total_steps - self.agent.num_timesteps
         if remaining > 0:
-            self.agent.learn(total_timesteps=remaining, callback=_RoundCallback(self), log_interval=None,  # type: ignore[arg-type]
-                             reset_num_timesteps=not self.resumed)
+            try:
+                self.agent.learn(total_timesteps=remaining, callback=_RoundCallback(self), log_interval=None,  # type: ignore[arg-type]
+                                 reset_num_timesteps=not self.resumed)
+            except stopping.LateStop:
+                if self.recorder.held is None:
+                    raise
+                self.recorder.stop_at_held()
         return self.recorder.finish(self.agent.num_timesteps, self)
 
     def close(self) -> None:
@@ -110,18 +135,21 @@ class OnlineTrainer:
 
 
 class _RoundCallback(BaseCallback):
-    """SB3's hooks into the trainer: a resume point when one is due at the start of a rollout
-    (the previous round is then complete), and the round at its end."""
+    """SB3's hooks into the trainer: the safe point at the start of a rollout (the previous
+    round is then complete), a stop at the held point during the rollout, and the round at its
+    end."""
 
     def __init__(self, trainer: OnlineTrainer) -> None:
         super().__init__()
         self.trainer = trainer
 
     def _on_step(self) -> bool:
+        if stopping.requested() is not None and self.trainer.recorder.held is not None:
+            self.trainer.recorder.stop_at_held()
         return True
 
     def _on_rollout_start(self) -> None:
-        self.trainer.recorder.checkpoint_if_due(self.num_timesteps, self.trainer)
+        self.trainer.at_rollout_start()
 
     def _on_rollout_end(self) -> None:
         self.trainer.end_of_rollout()

@@ -4,10 +4,12 @@ and BC write identical run directories and none of them carries its own copy of 
 
 from __future__ import annotations
 
+import copy
 import math
 import time
-from collections.abc import Iterable
-from typing import Any, Protocol
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any, NoReturn, Protocol
 
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
@@ -40,6 +42,20 @@ class Recorded(Protocol):
     def train_stats(self) -> tuple[float, float]: ...
 
 
+SourceState = Callable[[], tuple[dict[str, np.ndarray], dict[str, Any]]]
+
+
+@dataclass
+class HeldPoint:
+    """A safe point's resume point kept in memory (see :meth:`Recorder.hold`): copies of its
+    tensors, RNGs and schedule, and where to read the arrays from when it is written."""
+
+    steps: int
+    tensors: dict[str, Any]
+    recorder: dict[str, Any]
+    source_state: SourceState
+
+
 def mean_or_nan(values: Iterable[float]) -> float:
     values = list(values)
     return float(np.mean(values)) if values else float("nan")
@@ -70,6 +86,7 @@ class Recorder:
         self.next_checkpoint = self.schedule.checkpoint_every
         self.fractions_kept: list[float] = []
         self.last_resume_step = -1
+        self.held: HeldPoint | None = None
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.start
@@ -131,12 +148,42 @@ class Recorder:
 
     def save_resume_point(self, steps: int, point: ResumePoint) -> None:
         """A trainer's resume point, with the global RNGs and this recorder's schedule added."""
+        self._write_resume_point(steps, {**point.tensors, "rng": rng_state()}, point.arrays,
+                                 {"recorder": self.state(), **point.state})
+
+    def _write_resume_point(self, steps: int, tensors: dict[str, Any], arrays: dict[str, np.ndarray],
+                            state: dict[str, Any]) -> None:
         if self.sink is None:
             return
-        self.sink.save_resume_point(steps, {**point.tensors, "rng": rng_state()}, point.arrays,
-                                    {"recorder": self.state(), **point.state})
+        self.sink.save_resume_point(steps, tensors, arrays, state)
         self.last_resume_step = steps
         self.sink.log(f"resume point at {steps} {self.unit}")
+
+    def hold(self, steps: int, tensors: dict[str, Any], source_state: SourceState) -> None:
+        """Keep this safe point's resume point in memory, to write if the run must stop before
+        its next safe point (:meth:`write_held`). The tensors, RNGs and schedule are copied, as
+        training changes them in place after the rollout; the arrays (the agent's transitions)
+        are read from ``source_state`` when written: they are then the newer transitions of the
+        same policy, as complete a history for a resumed run as the held ones."""
+        if self.sink is not None:
+            self.held = HeldPoint(steps, {**copy.deepcopy(tensors), "rng": rng_state()},
+                                  copy.deepcopy(self.state()), source_state)
+
+    def write_held(self) -> None:
+        """Write the held resume point, unless there is none or one is on disk at its step."""
+        held = self.held
+        if held is None or self.last_resume_step == held.steps:
+            return
+        arrays, state = held.source_state()
+        self._write_resume_point(held.steps, held.tensors, arrays, {"recorder": held.recorder, **state})
+
+    def stop_at_held(self) -> NoReturn:
+        """Stop at the held safe point: its resume point written (if not on disk already), then
+        :class:`stopping.RunStopped` at its step."""
+        if self.held is None:
+            raise RuntimeError("no resume point is held")
+        self.write_held()
+        raise stopping.at_safe_point(self.held.steps)
 
     def load_resume_point(self) -> ResumePoint:
         """Restore the schedule and the global RNGs from the sink's resume point and forget what
@@ -178,6 +225,7 @@ class Recorder:
             self.next_eval += s.eval_every
         if self.sink is None:
             return result
+        self.write_held()  # it copies the best and last checkpoints as they were at its step
         self.sink.append_eval({**result._asdict(), self.column: steps, "wall_s": self.elapsed()})
         trainer_state = {self.column: steps, "eval": result._asdict()}
         state_dicts = {name: module.state_dict() for name, module in trainer.checkpoint_modules().items()}
