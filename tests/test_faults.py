@@ -175,7 +175,8 @@ PPO_SINE = ("rl={algo: ppo, n_envs: 4, n_steps: 16, batch_size: 32, n_epochs: 2,
             "net_arch: [32, 32], disc_buffer_size: 1000}")  # rollouts of 64 env steps
 
 
-@pytest.mark.parametrize(("during", "held"), [("rollout", 256), ("update", 256), ("update", 320)])
+@pytest.mark.parametrize(("during", "held"), [("rollout", 0), ("rollout", 256), ("update", 256),
+                                              ("update", 320)])
 def test_a_ppo_run_stopped_between_safe_points_writes_the_point_it_holds(
         during: str, held: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """A PPO round lasts minutes on the pixel tasks, and its only safe point is the rollout's
@@ -184,7 +185,8 @@ def test_a_ppo_run_stopped_between_safe_points_writes_the_point_it_holds(
     run stops at a resume point at ``held``, the one it held, though none was due on the
     schedule; its copy of the last checkpoint is the evaluation's at 256, also when the round
     from 320 evaluated again at 384 before the stop. Resumed, the rows up to ``held`` are an
-    uninterrupted run's, and the run goes on to its budget."""
+    uninterrupted run's, and the run goes on to its budget. Stopped in the first rollout, it
+    stops at once with nothing to keep, as at the first safe point."""
     import threading
 
     from stable_baselines3 import PPO
@@ -223,11 +225,15 @@ def test_a_ppo_run_stopped_between_safe_points_writes_the_point_it_holds(
         training.train(recipe, 0, tmp_path / "runs", DATASETS, "pytest")
     monkeypatch.undo()
     (run,) = RunDir.find(tmp_path / "runs")
+    assert run.meta()["status"] == "stopped"
+    if held == 0:
+        assert stop.value.step is None and stop.value.why == "before its first step"
+        assert time.monotonic() - start < 25 and not run.has_resume_point()
+        return
     resume = run.checkpoint_dir("resume")
     assert stop.value.step == held and time.monotonic() - start < 25, stop.value.message
     assert json.loads((resume / "state.json").read_text())["step"] == held
     assert json.loads((resume / "last" / "trainer_state.json").read_text())["env_steps"] == 256
-    assert run.meta()["status"] == "stopped"
 
     training.resume(run, DATASETS, "pytest")
     steps = [r["env_steps"] for r in run.metrics()]

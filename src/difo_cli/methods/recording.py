@@ -170,20 +170,22 @@ class Recorder:
                                   copy.deepcopy(self.state()), source_state)
 
     def write_held(self) -> None:
-        """Write the held resume point, unless there is none or one is on disk at its step."""
+        """Write the held resume point, unless there is none, one is on disk at its step, or it
+        is the first step's (nothing to keep)."""
         held = self.held
-        if held is None or self.last_resume_step == held.steps:
+        if held is None or held.steps == 0 or self.last_resume_step == held.steps:
             return
         arrays, state = held.source_state()
         self._write_resume_point(held.steps, held.tensors, arrays, {"recorder": held.recorder, **state})
 
     def stop_at_held(self) -> NoReturn:
-        """Stop at the held safe point: its resume point written (if not on disk already), then
-        :class:`stopping.RunStopped` at its step."""
+        """Stop at the held safe point, as :meth:`stop` would have there: its resume point
+        written (if not on disk already), then :class:`stopping.RunStopped`."""
         if self.held is None:
             raise RuntimeError("no resume point is held")
         self.write_held()
-        raise stopping.at_safe_point(self.held.steps)
+        steps = self.held.steps
+        raise stopping.at_safe_point(steps if self.last_resume_step == steps else None)
 
     def load_resume_point(self) -> ResumePoint:
         """Restore the schedule and the global RNGs from the sink's resume point and forget what
