@@ -126,7 +126,11 @@ class Recorder:
         Before the first step there is nothing to keep."""
         if steps > 0 and self.sink is not None and self.last_resume_step != steps:
             self.save_resume_point(steps, trainer.resume_point())
-        raise stopping.at_safe_point(steps if self.last_resume_step == steps else None)
+        raise self._stopped_at(steps)
+
+    def _stopped_at(self, steps: int) -> stopping.RunStopped:
+        """The stop at this safe point, at its step if a resume point is on disk there."""
+        return stopping.at_safe_point(steps if self.last_resume_step == steps else None)
 
     def finish(self, steps: int, trainer: Recorded) -> EvalResult:
         """The last metrics row and evaluation, unless the last round already wrote them."""
@@ -184,8 +188,7 @@ class Recorder:
         if self.held is None:
             raise RuntimeError("no resume point is held")
         self.write_held()
-        steps = self.held.steps
-        raise stopping.at_safe_point(steps if self.last_resume_step == steps else None)
+        raise self._stopped_at(self.held.steps)
 
     def load_resume_point(self) -> ResumePoint:
         """Restore the schedule and the global RNGs from the sink's resume point and forget what
