@@ -1,6 +1,7 @@
 """PPO's rewards: computed at collection time, with s' = terminal_observation at episode ends."""
 
 import numpy as np
+import pytest
 import torch
 
 from difo_cli.envs.registry import get_task
@@ -45,6 +46,33 @@ def test_history_keeps_only_the_latest_transitions() -> None:
           np.zeros(6, np.float32))
     assert h.size() == 4 and sorted(h.obs[:, 0].tolist()) == [2, 3, 4, 5]
     np.testing.assert_array_equal(h.next_obs, h.obs + 10)  # each s' stays with its s
+
+
+def test_history_state_holds_the_filled_rows_only_and_restores_them() -> None:
+    from difo_cli.rl.reward_wrapper import TransitionHistory
+
+    def filled(capacity: int, rows: int) -> TransitionHistory:
+        h = TransitionHistory(capacity, (2,), np.dtype(np.uint8), "cpu")
+        obs = np.arange(2 * rows, dtype=np.uint8).reshape(rows, 2)
+        h.add(obs, obs + 100, (np.arange(rows) % 2).astype(np.float32))
+        return h
+
+    for capacity, rows in ((1000, 6), (4, 6)):  # a history sized for a whole run, and a full ring
+        h = filled(capacity, rows)
+        arrays, state = h.state()
+        assert len(arrays["obs"]) == len(arrays["terminals"]) == min(capacity, rows)
+        fresh = TransitionHistory(capacity, (2,), np.dtype(np.uint8), "cpu")
+        fresh.restore({k: v.copy() for k, v in arrays.items()}, state)
+        assert (fresh.pos, fresh.full, fresh.size()) == (h.pos, h.full, h.size())
+        for name in ("obs", "next_obs", "terminals"):
+            np.testing.assert_array_equal(getattr(fresh, name), getattr(h, name))
+    old_format = {"obs": h.obs.copy(), "next_obs": h.next_obs.copy(), "terminals": h.terminals.copy()}
+    fresh = TransitionHistory(4, (2,), np.dtype(np.uint8), "cpu")
+    fresh.restore(old_format, {"pos": h.pos, "full": h.full})  # every row, as written before
+    np.testing.assert_array_equal(fresh.obs, h.obs)
+    with pytest.raises(ValueError, match="holds 3 history rows"):
+        TransitionHistory(1000, (2,), np.dtype(np.uint8), "cpu").restore(
+            {k: v[:3] for k, v in h.state()[0].items()}, {"pos": 6, "full": False})
 
 
 def test_reward_stats_cover_every_step_since_the_last_read_and_the_episodes_first_steps() -> None:

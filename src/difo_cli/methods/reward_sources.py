@@ -108,15 +108,12 @@ class CollectionTimeReward(RewardSource):
         return self.rewarded.take_reward_stats()
 
     def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        h = self.history
-        return ({"history/obs": h.obs, "history/next_obs": h.next_obs, "history/terminals": h.terminals},
-                {"history": {"pos": h.pos, "full": h.full}})
+        arrays, state = self.history.state()
+        return {f"history/{k}": v for k, v in arrays.items()}, {"history": state}
 
     def restore(self, arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None:
-        h = self.history
-        h.obs[:], h.next_obs[:] = arrays["history/obs"], arrays["history/next_obs"]
-        h.terminals[:] = arrays["history/terminals"]
-        h.pos, h.full = state["history"]["pos"], state["history"]["full"]
+        self.history.restore({k.removeprefix("history/"): v for k, v in arrays.items()
+                              if k.startswith("history/")}, state["history"])
 
 
 class EnvReward(RewardSource):
