@@ -49,6 +49,8 @@ def test_history_keeps_only_the_latest_transitions() -> None:
 
 
 def test_history_state_holds_the_filled_rows_only_and_restores_them() -> None:
+    from difo_cli.methods.resume import restore_ring, ring_state
+    from difo_cli.methods.reward_sources import HISTORY_ARRAYS
     from difo_cli.rl.reward_wrapper import TransitionHistory
 
     def filled(capacity: int, rows: int) -> TransitionHistory:
@@ -57,22 +59,28 @@ def test_history_state_holds_the_filled_rows_only_and_restores_them() -> None:
         h.add(obs, obs + 100, (np.arange(rows) % 2).astype(np.float32))
         return h
 
+    def state(h: TransitionHistory) -> tuple[dict[str, np.ndarray], dict]:
+        return ring_state(h, HISTORY_ARRAYS, h.capacity, "history")
+
+    def restore(h: TransitionHistory, arrays: dict[str, np.ndarray], st: dict) -> None:
+        restore_ring(h, HISTORY_ARRAYS, h.capacity, "history", arrays, st)
+
     for capacity, rows in ((1000, 6), (4, 6)):  # a history sized for a whole run, and a full ring
         h = filled(capacity, rows)
-        arrays, state = h.state()
-        assert len(arrays["obs"]) == len(arrays["terminals"]) == min(capacity, rows)
+        arrays, st = state(h)
+        assert len(arrays["history/obs"]) == len(arrays["history/terminals"]) == min(capacity, rows)
         fresh = TransitionHistory(capacity, (2,), np.dtype(np.uint8), "cpu")
-        fresh.restore({k: v.copy() for k, v in arrays.items()}, state)
+        restore(fresh, {k: v.copy() for k, v in arrays.items()}, st)
         assert (fresh.pos, fresh.full, fresh.size()) == (h.pos, h.full, h.size())
         for name in ("obs", "next_obs", "terminals"):
             np.testing.assert_array_equal(getattr(fresh, name), getattr(h, name))
-    old_format = {"obs": h.obs.copy(), "next_obs": h.next_obs.copy(), "terminals": h.terminals.copy()}
+    old_format = {f"history/{k}": getattr(h, k).copy() for k in HISTORY_ARRAYS}
     fresh = TransitionHistory(4, (2,), np.dtype(np.uint8), "cpu")
-    fresh.restore(old_format, {"pos": h.pos, "full": h.full})  # every row, as written before
+    restore(fresh, old_format, {"history": {"pos": h.pos, "full": h.full}})  # every row, as written before
     np.testing.assert_array_equal(fresh.obs, h.obs)
     with pytest.raises(ValueError, match="holds 3 history rows"):
-        TransitionHistory(1000, (2,), np.dtype(np.uint8), "cpu").restore(
-            {k: v[:3] for k, v in h.state()[0].items()}, {"pos": 6, "full": False})
+        restore(TransitionHistory(1000, (2,), np.dtype(np.uint8), "cpu"),
+                {k: v[:3] for k, v in state(h)[0].items()}, {"history": {"pos": 6, "full": False}})
 
 
 def test_reward_stats_cover_every_step_since_the_last_read_and_the_episodes_first_steps() -> None:

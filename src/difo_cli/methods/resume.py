@@ -82,17 +82,33 @@ def restore_agent(agent: SAC | PPO, state: dict[str, Any]) -> None:
     agent.ep_success_buffer = deque(state["ep_success"], maxlen=window)
 
 
+def ring_state(ring: Any, names: tuple[str, ...], capacity: int, prefix: str
+               ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """A ring buffer's part of a resume point: the filled rows of its arrays ``names`` (a buffer
+    sized for a whole run, as the paper's 1M, is mostly empty for most of it), and where it stands
+    (under ``prefix`` in the JSON state)."""
+    upper = capacity if ring.full else ring.pos
+    arrays = {f"{prefix}/{k}": getattr(ring, k)[:upper] for k in names}
+    return arrays, {prefix: {"pos": ring.pos, "full": ring.full}}
+
+
+def restore_ring(ring: Any, names: tuple[str, ...], capacity: int, prefix: str,
+                 arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None:
+    """Refill ``ring`` from what :func:`ring_state` saved, or from a resume point that holds
+    every row (PPO's history before it held the filled rows alone)."""
+    ring.pos, ring.full = int(state[prefix]["pos"]), bool(state[prefix]["full"])
+    filled = capacity if ring.full else ring.pos
+    for k in names:
+        rows = arrays[f"{prefix}/{k}"]
+        if len(rows) not in (filled, capacity):
+            raise ValueError(f"the resume point holds {len(rows)} {prefix} rows; this buffer of "
+                             f"capacity {capacity} has {filled} filled")
+        getattr(ring, k)[: len(rows)] = rows
+
+
 def replay_state(buffer: ReplayBuffer) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """A replay buffer's part of a resume point: its filled rows, and where it stands (under
-    ``"replay"`` in the JSON state)."""
-    upper = buffer.buffer_size if buffer.full else buffer.pos
-    arrays = {f"replay/{k}": getattr(buffer, k)[:upper] for k in REPLAY_ARRAYS}
-    return arrays, {"replay": {"pos": buffer.pos, "full": buffer.full}}
+    return ring_state(buffer, REPLAY_ARRAYS, buffer.buffer_size, "replay")
 
 
 def restore_replay(buffer: ReplayBuffer, arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None:
-    """Refill ``buffer`` from what :func:`replay_state` saved."""
-    for k in REPLAY_ARRAYS:
-        rows = arrays[f"replay/{k}"]
-        getattr(buffer, k)[: len(rows)] = rows
-    buffer.pos, buffer.full = state["replay"]["pos"], state["replay"]["full"]
+    restore_ring(buffer, REPLAY_ARRAYS, buffer.buffer_size, "replay", arrays, state)

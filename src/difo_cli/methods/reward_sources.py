@@ -23,7 +23,7 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from difo_cli.methods.base import Discriminator, FrozenReward
-from difo_cli.methods.resume import replay_state, restore_replay
+from difo_cli.methods.resume import replay_state, restore_replay, restore_ring, ring_state
 from difo_cli.rl.agents import AgentClasses, PPOConfig, RLConfig, SACConfig, build_agent
 from difo_cli.rl.relabel import RelabelingReplayBuffer, RewardFn
 from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv
@@ -96,6 +96,9 @@ class ReplayRelabelling(RewardSource):
         restore_replay(self.buffer, arrays, state)
 
 
+HISTORY_ARRAYS = ("obs", "next_obs", "terminals")
+
+
 class CollectionTimeReward(RewardSource):
     def __init__(self, venv: VecEnv, rl: PPOConfig, reward: RewardFn, seed: int, device: str,
                  classes: AgentClasses | None = None) -> None:
@@ -108,12 +111,10 @@ class CollectionTimeReward(RewardSource):
         return self.rewarded.take_reward_stats()
 
     def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        arrays, state = self.history.state()
-        return {f"history/{k}": v for k, v in arrays.items()}, {"history": state}
+        return ring_state(self.history, HISTORY_ARRAYS, self.history.capacity, "history")
 
     def restore(self, arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None:
-        self.history.restore({k.removeprefix("history/"): v for k, v in arrays.items()
-                              if k.startswith("history/")}, state["history"])
+        restore_ring(self.history, HISTORY_ARRAYS, self.history.capacity, "history", arrays, state)
 
 
 class EnvReward(RewardSource):

@@ -38,25 +38,6 @@ class TransitionHistory:
     def size(self) -> int:
         return self.capacity if self.full else self.pos
 
-    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """The filled rows only: a history sized for a whole run (the paper's 1M) is mostly
-        empty for most of it, and a resume point should not write the empty rows (1M CloseDrawer
-        pairs would be 25 GB)."""
-        n = self.size()
-        return ({"obs": self.obs[:n], "next_obs": self.next_obs[:n], "terminals": self.terminals[:n]},
-                {"pos": self.pos, "full": self.full})
-
-    def restore(self, arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None:
-        """From :meth:`state`, or from a resume point that holds every row (written before the
-        filled rows alone were)."""
-        self.pos, self.full = int(state["pos"]), bool(state["full"])
-        n = len(arrays["terminals"])
-        if n not in (self.size(), self.capacity):
-            raise ValueError(f"the resume point holds {n} history rows; this history of capacity "
-                             f"{self.capacity} has {self.size()} filled")
-        self.obs[:n], self.next_obs[:n] = arrays["obs"], arrays["next_obs"]
-        self.terminals[:n] = arrays["terminals"]
-
     def sample_obs_pairs(self, batch_size: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         inds = np.random.randint(0, self.size(), size=batch_size)
         return (torch.as_tensor(self.obs[inds], device=self.device),
