@@ -240,6 +240,10 @@ def test_a_ppo_run_stopped_between_safe_points_writes_the_point_it_holds(
     assert steps == list(range(64, 513, 64)) and run.meta()["status"] == "finished"
     before = [r for r in whole.metrics() if r["env_steps"] <= held]
     assert comparable(run.metrics())[: len(before)] == comparable(before)
+    # The first row after it reports the PPO update before the resume point, as the whole run's.
+    resumed, uninterrupted = ({k: v for k, v in rows[len(before)].items() if k.startswith("ppo/")}
+                              for rows in (run.metrics(), whole.metrics()))
+    assert resumed and resumed == uninterrupted
 
 
 @pytest.mark.slow

@@ -62,6 +62,10 @@ def agent_state(agent: SAC | PPO) -> dict[str, Any]:
         "ep_info": [{k: int(v) if k == "l" else float(v) for k, v in ep.items()}
                     for ep in agent.ep_info_buffer or []],
         "ep_success": [bool(s) for s in agent.ep_success_buffer or []],
+        # PPO updates after the rollout whose row is logged: a resumed run's first row reads the
+        # update before the resume point from here, as the uninterrupted run's does.
+        "update_stats": {k: float(v) for k, v in agent.logger.name_to_value.items()
+                         if k.startswith("train/")},
     }
     if isinstance(agent, SAC) and agent.log_ent_coef is not None:
         state["log_ent_coef"] = agent.log_ent_coef.detach().clone()
@@ -80,6 +84,7 @@ def restore_agent(agent: SAC | PPO, state: dict[str, Any]) -> None:
     window = agent._stats_window_size
     agent.ep_info_buffer = deque(state["ep_info"], maxlen=window)
     agent.ep_success_buffer = deque(state["ep_success"], maxlen=window)
+    agent.logger.name_to_value.update(state.get("update_stats", {}))  # absent from older points
 
 
 def ring_state(ring: Any, names: tuple[str, ...], capacity: int, prefix: str
