@@ -1,16 +1,19 @@
 """Meta-World drawer-close-v3 as a pixel task (the paper's CloseDrawer, Fig. 3h).
 
 The authors' code has no Meta-World env (official notes §4.1), so this is designed from the
-paper: 64×64 RGB frames from a fixed camera, a new initial hand and drawer pose at every
-reset, drawn from the env's own seeded generator. Rendering is set up for speed: shadows,
-reflections and multisampling off, 151 against 11 frames/s with the defaults
-(expert-sources.md §1). The 39-d state stays available as ``state`` for the scripted expert;
-the agent and the demos see pixels only.
+paper: 64×64 RGB frames from a fixed camera and a new drawer position at every reset, drawn
+from the env's own seeded generator. Meta-World starts the hand at one fixed pose, 5 cm above
+the open drawer's handle; the paper says the robot's initial pose is randomized too, which
+``hand_init_range`` does (a box of initial hand positions, drawn from the same generator).
+Rendering is set up for speed: shadows, reflections and multisampling off, 151 against 11
+frames/s with the defaults (expert-sources.md §1). The 39-d state stays available as
+``state`` for the scripted expert; the agent and the demos see pixels only.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -38,11 +41,14 @@ class DrawerCloseEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
     returns the same frame. Meta-World's ``compute_reward(action, obs)`` is hidden from outside
     (SB3 would take it for the goal env API); the env's own step still computes its reward."""
 
-    def __init__(self, size: int = 64, render_mode: str | None = None) -> None:
+    def __init__(self, size: int = 64, render_mode: str | None = None,
+                 hand_init_range: tuple[Sequence[float], Sequence[float]] | None = None) -> None:
         from metaworld.envs.sawyer_drawer_close_v3 import SawyerDrawerCloseEnvV3
 
-        # Only the size: the frames are always rgb_array, whatever render_mode says.
-        RecordConstructorArgs.__init__(self, size=size)
+        # Not render_mode: the frames are always rgb_array, whatever it says.
+        RecordConstructorArgs.__init__(self, size=size, hand_init_range=hand_init_range)
+        self.hand_init_range = None if hand_init_range is None else tuple(
+            np.asarray(bound, dtype=np.float64) for bound in hand_init_range)
 
         env = SawyerDrawerCloseEnvV3(render_mode="rgb_array", width=size, height=size, camera_name=CAMERA)
         env._partially_observable = False  # the state carries the goal, which the expert reads
@@ -70,6 +76,9 @@ class DrawerCloseEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
         with goal_api_open(self.env):
             if seed is not None:
                 self.env.unwrapped.seed(seed)  # type: ignore[attr-defined]  # its reset ignores seed
+            if self.hand_init_range is not None:
+                unwrapped: Any = self.env.unwrapped
+                unwrapped.hand_init_pos = unwrapped.np_random.uniform(*self.hand_init_range)
             self.state, info = self.env.reset()
         return self._image(), info
 
