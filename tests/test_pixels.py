@@ -93,23 +93,21 @@ def test_drawer_hand_starts_anywhere_in_its_box_reproducibly() -> None:
     """The paper randomizes the robot's initial pose; Meta-World alone starts the hand at one."""
     from difo_cli.envs.drawer import DrawerCloseEnv
 
+    def hand_starts(env: DrawerCloseEnv, seeds: list[int]) -> np.ndarray:
+        starts = []
+        for seed in seeds:
+            env.reset(seed=seed)
+            starts.append(env.state[:3].copy())
+        return np.array(starts)
+
     low, high = np.array([-0.1, 0.6, 0.2]), np.array([0.1, 0.6, 0.25])
     boxed, fixed = DrawerCloseEnv(hand_init_range=(low, high)), DrawerCloseEnv()
     try:
-        starts = []
-        for seed in range(6):
-            boxed.reset(seed=seed)
-            starts.append(boxed.state[:3].copy())
-        starts_arr = np.array(starts)
-        assert np.all(starts_arr >= low - 0.01) and np.all(starts_arr <= high + 0.01)
-        assert np.ptp(starts_arr[:, 0]) > 0.05 and np.ptp(starts_arr[:, 2]) > 0.02
-        boxed.reset(seed=2)
-        assert np.allclose(boxed.state[:3], starts[2])
-        fixed_starts = []
-        for seed in range(3):
-            fixed.reset(seed=seed)
-            fixed_starts.append(fixed.state[:3].copy())
-        assert np.ptp(np.array(fixed_starts), axis=0).max() < 1e-3
+        starts = hand_starts(boxed, list(range(6)))
+        assert np.all(starts >= low - 0.01) and np.all(starts <= high + 0.01)
+        assert np.ptp(starts[:, 0]) > 0.05 and np.ptp(starts[:, 2]) > 0.02
+        assert np.allclose(hand_starts(boxed, [2]), starts[2])  # seeded: the same start again
+        assert np.ptp(hand_starts(fixed, [0, 1, 2]), axis=0).max() < 1e-3
     finally:
         boxed.close()
         fixed.close()
