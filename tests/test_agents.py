@@ -7,7 +7,7 @@ import torch
 
 from difo_cli.envs.registry import get_task
 from difo_cli.methods.resume import agent_state, restore_agent
-from difo_cli.rl.agents import RunningObsNorm, SACConfig, build_agent, derived_seed, make_vec_env
+from difo_cli.rl.agents import PPOConfig, RunningObsNorm, SACConfig, build_agent, derived_seed, make_vec_env
 
 SINE = get_task("sine")
 SMALL_SAC = SACConfig(net_arch=[16, 16], n_envs=4, learning_starts=32, buffer_size=2_000, batch_size=32,
@@ -64,3 +64,14 @@ def test_statistics_travel_with_the_policy_state() -> None:
                                   agent.predict(obs, deterministic=True)[0])
     plain = build_agent(SMALL_SAC.model_copy(update={"normalize_obs": False}), venv, 0, "cpu")
     assert not isinstance(plain.actor.features_extractor, RunningObsNorm)
+
+
+def test_ppo_samples_actions_with_the_initial_std_it_is_given() -> None:
+    venv = make_vec_env(SINE, 4, 0)
+    obs = torch.full((4000, 1), 0.5)
+    for log_std in (0.0, -1.0):
+        agent = build_agent(PPOConfig(net_arch=[8], n_steps=8, log_std_init=log_std), venv, 0, "cpu")
+        with torch.no_grad():
+            sampled = agent.policy(obs)[0]  # the rollout's actions, before SB3 clips them to the bounds
+        assert abs(float(sampled.std()) - np.exp(log_std)) < 0.05 * np.exp(log_std)
+    venv.close()

@@ -111,6 +111,11 @@ class PPOConfig(BaseModel):
     vf_coef: Annotated[float, Field(ge=0)] = 0.5
     max_grad_norm: Annotated[float, Field(gt=0)] = 0.6
     net_arch: list[Annotated[int, Field(gt=0)]] = [64, 64]
+    log_std_init: float = Field(
+        default=0.0, description="The Gaussian policy's initial log action std (SB3's default 0, "
+        "the authors'): with ent_coef 0 it barely moves in 100k steps, so it sets how far the "
+        "sampled actions stray from the mean policy's."
+    )
     disc_buffer_size: Annotated[int, Field(gt=0)] = 10_000
     normalize_obs: bool = Field(
         default=True, description="Running mean/std normalisation of vector observations inside "
@@ -192,6 +197,7 @@ def build_agent(
         agent = PPO(policy, venv, n_steps=2, batch_size=2, policy_kwargs=kwargs,
                     seed=seed, device=device, verbose=0)
     else:
+        kwargs["log_std_init"] = config.log_std_init
         agent = PPO(
             policy, venv, learning_rate=config.lr, n_steps=config.n_steps,
             batch_size=config.batch_size, n_epochs=config.n_epochs, gamma=config.gamma,
