@@ -347,3 +347,37 @@ def test_a_departure_is_listed_only_for_runs_whose_recipe_holds_it(tmp_path: Pat
     assert invoke("report", str(results), "--out", str(tmp_path / "after"))[0] == 0
     assert "| `method.disc_lr` | `0.0001` | `0.001` | difo method.disc_lr=0.001 |" in (
         tmp_path / "after" / "carracing.md").read_text()  # that run only, not the 1e-4 one
+
+
+def test_a_key_an_older_run_did_not_record_counts_at_the_value_it_keeps(tmp_path: Path) -> None:
+    """A run from before ``method.condition_crop_mode`` existed ran the translation crop: it shares
+    a row with a run that records ``translate`` and not with one that sets ``resized``."""
+    def with_crop(run: Path, mode: str) -> None:
+        recipe = yaml.safe_load((run / "recipe.yaml").read_text())
+        recipe["method"]["condition_crop_mode"] = mode
+        (run / "recipe.yaml").write_text(yaml.safe_dump(recipe))
+
+    write_run(tmp_path, "drawer", "difo", 0, [0.1] * 10)  # records no crop mode
+    with_crop(write_run(tmp_path, "drawer", "difo", 1, [0.3] * 10), "translate")
+    with_crop(write_run(tmp_path, "drawer", "difo", 0, [0.5] * 10), "resized")
+    out = tmp_path / "report"
+    assert invoke("report", str(tmp_path), "--out", str(out))[0] == 0
+    rows = {curve: (r["seeds"], float(r["ours_mean"])) for (_, curve), r in report_rows(out).items()}
+    assert rows == {"difo method.condition_crop_mode=translate": ("2", pytest.approx(0.2)),
+                    "difo method.condition_crop_mode=resized": ("1", pytest.approx(0.5))}
+
+
+def test_the_keys_older_runs_lack_are_listed_at_the_schemas_defaults() -> None:
+    """Every key today's schema resolves that a committed run's recipe does not record is in
+    ``ADDED_KEYS``, at the value the schema fills in (the value the report counts it at)."""
+    from difo_cli.analysis.comparison import ADDED_KEYS, _flat
+    from difo_cli.recipes import Recipe
+
+    lacking: dict[str, set[str]] = {}
+    for path in RESULTS.rglob("recipe.yaml"):
+        recorded = yaml.safe_load(path.read_text())
+        resolved = _flat(Recipe.model_validate(recorded).model_dump(mode="json"))
+        for key in resolved.keys() - _flat(recorded).keys():
+            lacking.setdefault(key, set()).add(resolved[key])
+    assert lacking, "no committed run predates a key: nothing here is checked"
+    assert {k: {json.dumps(v, sort_keys=True)} for k, v in ADDED_KEYS.items() if k in lacking} == lacking

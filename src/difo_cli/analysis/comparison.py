@@ -2,7 +2,8 @@
 rows of a report, and each row's value, the paper's band at the same env steps and the verdict.
 
 A row is one recipe as it ran: the runs of a task in one folder that share a recipe name and
-agree on every recipe key both record (except the keys in :data:`IGNORED_KEYS`), so runs of one
+agree on every recipe key both record (except the keys in :data:`IGNORED_KEYS`; one in
+:data:`ADDED_KEYS` that a run does not record counts at the value it keeps), so runs of one
 recipe at two budgets, or with another ``precision``, are two rows, each compared at its own
 budget, and so are the same recipe's runs kept in two folders (two experiments). Only finished
 runs count, one per seed (the latest); damaged, running, stopped or failed runs, and earlier
@@ -32,6 +33,20 @@ from difo_cli.errors import DifoError, RunError
 SMOOTHING_POINTS = 5
 # Keys that do not change what a run learns: where and how fast it ran, and its resume points.
 IGNORED_KEYS = ("name", "seeds", "torch_threads", "device", "checkpoint")
+# Keys difo added after runs began recording their recipes, at the value that keeps what those
+# runs did (a key is added with such a default): a run that does not record one ran with it, so
+# it does not share a row with a run that set the key otherwise. The report reads run files
+# without the recipe schema (and torch); tests/test_report.py holds this against the schema's
+# defaults and the committed runs.
+ADDED_KEYS: dict[str, Any] = {
+    "compile": False,
+    "precision": "auto",
+    "demos.allow_other_task": False,
+    "method.condition_crop_mode": "translate",
+    "method.state_normalizer": "expert-range",
+    "method.unet_time_scale_shift": "default",
+    "rl.log_std_init": 0.0,
+}
 TASK_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,79}")
 Members = list[tuple[RunFiles, dict[str, str]]]  # a group's runs, each with its flat recipe
 Outcome = Literal["inside", "above", "below", "not compared", "no paper curve"]
@@ -130,6 +145,11 @@ def _flat(node: Any, prefix: str = "") -> dict[str, str]:
     return {prefix[:-1]: json.dumps(node, sort_keys=True)}
 
 
+def _as_ran(recipe: dict[str, Any]) -> dict[str, str]:
+    """The recipe flat, with the keys an older difo did not write at the value they keep."""
+    return {**{k: json.dumps(v, sort_keys=True) for k, v in ADDED_KEYS.items()}, **_flat(recipe)}
+
+
 def _counted(key: str) -> bool:
     return not any(key == k or key.startswith(f"{k}.") for k in IGNORED_KEYS)
 
@@ -154,7 +174,7 @@ def group_runs(entries: list[Entry]) -> tuple[list[Group], list[Entry]]:
         if entry.left_out:
             continue
         recipe = entry.run.recipe_data()
-        flat, folder = _flat(recipe), entry.run.path.parent
+        flat, folder = _as_ran(recipe), entry.run.path.parent
         sets = by_name[recipe["task"], recipe["name"]]
         home = next((m for f, m in sets if f == folder and not any(_conflicts(o, flat) for _, o in m)), None)
         if home is None:
