@@ -70,7 +70,8 @@ def test_ppo_samples_actions_with_the_initial_std_it_is_given() -> None:
     venv = make_vec_env(SINE, 4, 0)
     obs = torch.full((4000, 1), 0.5)
     for log_std in (0.0, -1.0):
-        agent = build_agent(PPOConfig(net_arch=[8], n_steps=8, log_std_init=log_std), venv, 0, "cpu")
+        config = PPOConfig(net_arch=[8], n_steps=8, batch_size=32, log_std_init=log_std)
+        agent = build_agent(config, venv, 0, "cpu")
         with torch.no_grad():
             sampled = agent.policy(obs)[0]  # the rollout's actions, before SB3 clips them to the bounds
         assert abs(float(sampled.std()) - np.exp(log_std)) < 0.05 * np.exp(log_std)
