@@ -83,6 +83,8 @@ def at_safe_point(step: int | None) -> RunStopped:
 def _on_signal(signum: int, frame: Any) -> None:
     global _signalled
     if _signalled:
+        # The stop is now: the first signal's grace timer must not cut short its recording.
+        signal.setitimer(signal.ITIMER_REAL, 0)
         raise RunStopped(signum, why="a second signal")
     _signalled = True
     ask(signum)
