@@ -19,12 +19,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from difo_cli.rl.agents import make_vec_env
 from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv
 from difo_cli.runs import RunDir, seed_everything
 from difo_cli.workflows.analysis import load_discriminator
-from difo_cli.workflows.evaluation import load_policy
-from difo_cli.workflows.inputs import task_of
+from difo_cli.workflows.evaluation import agent_envs, load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -41,7 +39,7 @@ def rollouts(run: RunDir, checkpoint: str, episodes: int, n_envs: int, seed: int
     """(the first ``episodes`` episodes to finish, the demos' reward per step of their
     trajectories, averaged over them)."""
     _, demos, model = load_discriminator(run, checkpoint, ROOT / "datasets")
-    agent = load_policy(run, checkpoint, 1, seed)
+    agent = load_policy(run, checkpoint, n_envs, seed)
     device = str(next(model.parameters()).device)
 
     def reward(obs: torch.Tensor, next_obs: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
@@ -49,7 +47,7 @@ def rollouts(run: RunDir, checkpoint: str, episodes: int, n_envs: int, seed: int
             return model.reward(obs, next_obs, terminals).float()
 
     # The wrapper training uses with PPO: the same next state at an episode's end, the same terminals.
-    venv = LearnedRewardVecEnv(make_vec_env(task_of(run.recipe()), n_envs, seed), reward, 1, device)
+    venv = LearnedRewardVecEnv(agent_envs(agent), reward, 1, device)
     done: list[Episode] = []
     running: list[list[float]] = [[] for _ in range(n_envs)]
     first: list[int | None] = [None] * n_envs
@@ -68,9 +66,6 @@ def rollouts(run: RunDir, checkpoint: str, episodes: int, n_envs: int, seed: int
                     running[i], first[i] = [], None
     finally:
         venv.close()
-        agent_env = agent.get_env()
-        if agent_env is not None:
-            agent_env.close()
     demo = [reward(*(torch.as_tensor(a, device=device) for a in (t.obs[:-1], t.obs[1:])),
                    torch.zeros(len(t.obs) - 1, device=device)).cpu().numpy() for t in demos.trajectories]
     length = min(len(d) for d in demo)

@@ -15,39 +15,27 @@ import argparse
 import math
 from pathlib import Path
 
-import numpy as np
 import torch
 
-from difo_cli.rl.agents import make_vec_env
+from difo_cli.rl.evaluation import evaluate
 from difo_cli.runs import RunDir, seed_everything
-from difo_cli.workflows.evaluation import load_policy
-from difo_cli.workflows.inputs import task_of
+from difo_cli.workflows.evaluation import agent_envs, load_policy
 
 
 def success_rate(run: RunDir, checkpoint: str, log_std_shift: float | None, episodes: int,
                  n_envs: int, seed: int) -> tuple[float, float]:
-    """(the share of the first ``episodes`` episodes that end in success, the mean action std);
+    """(the share of ``episodes`` episodes that end in success, the mean action std);
     ``log_std_shift`` None takes the mean action."""
     seed_everything(seed)
-    agent = load_policy(run, checkpoint, 1, seed)
+    agent = load_policy(run, checkpoint, n_envs, seed)
     with torch.no_grad():
         agent.policy.log_std += log_std_shift or 0.0
         std = float(agent.policy.log_std.exp().mean())
-    venv = make_vec_env(task_of(run.recipe()), n_envs, seed)
-    outcomes: list[bool] = []
-    obs = venv.reset()
+    venv = agent_envs(agent)
     try:
-        while len(outcomes) < episodes:
-            actions, _ = agent.predict(obs, deterministic=log_std_shift is None)
-            obs, _, dones, infos = venv.step(actions)
-            outcomes += [bool(info.get("is_success", False)) for info, done in zip(infos, dones, strict=True)
-                         if done]
+        return evaluate(agent, venv, episodes, deterministic=log_std_shift is None).success_rate, std
     finally:
         venv.close()
-        agent_env = agent.get_env()
-        if agent_env is not None:
-            agent_env.close()
-    return float(np.mean(outcomes[:episodes])), std
 
 
 def main() -> None:

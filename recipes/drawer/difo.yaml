@@ -1,7 +1,10 @@
 # DIFO on Meta-World CloseDrawer (pixels).
 # DIFO with the authors' small 2D U-Net (official notes §1.8): block channels (4, 8, 16), GroupNorm
-# groups 4, 2 layers per block, the state encoded by NatureCNN to 16; λ_BCE 0.1 (§5.2); the
-# condition s randomly cropped by 10 pixels in training (the authors' augmentation).
+# groups 4, 2 layers per block, the state encoded by NatureCNN to 16; λ_BCE 0.1 (§5.2). As the
+# authors' code does (notes §1.5, §1.8): L^A and L^E drawn with independent (t, ε), and the
+# condition s zoomed by one RandomResizedCrop per batch, at reward time too. With paired noise
+# (difo's default) DIFO stayed at 10-18% over 74k-106k with either crop; with these two it is at
+# 26% over that window and 44-50% at 106k, inside the paper's band (docs/benchmarks.md, issue 29).
 # Backend (official notes §5.4, ppo_il_car; the authors' Meta-World config is the same): one PPO
 # rollout of 8 envs × 1024 steps (8192 transitions) per round, 10 epochs of minibatch 128, lr 1e-4;
 # the discriminator takes 64 steps per round from those 8192 transitions. SB3 CnnPolicy
@@ -19,13 +22,14 @@ method:
   n_timesteps: 1000
   reward_t_range: [250, 750]
   n_reward_samples: 1
-  paired_noise: true
+  paired_noise: false
   unet_channels: [4, 8, 16]
   unet_groups: 4
   unet_layers_per_block: 2
   condition_dim: 16
-  condition_crop: 10
-  crop_at_reward: false
+  condition_crop: 10   # the condition is 54 x 54: a region of 8-100% of the frame, resized to it
+  condition_crop_mode: resized
+  crop_at_reward: true
   disc_lr: 1.0e-3   # paper 1e-4: at 64 steps a round it leaves the U-Net untrained for ~7 rounds (issue 29)
   batch_size: 64
   n_disc_updates_per_round: 64

@@ -19,7 +19,10 @@ averaged over ``n_reward_samples`` draws of (t, ε).
 Choices, with reasons:
 - ``paired_noise`` (default on): within a transition, L^A and L^E use the same t and ε, so
   their difference measures the label and not the sampling noise. The authors draw them
-  independently (official notes §1.5 quirk); ``paired_noise: false`` reproduces that.
+  independently (official notes §1.5 quirk); ``paired_noise: false`` reproduces that, and the
+  CloseDrawer recipe takes it: there paired losses separate the labels by ~33k env steps and
+  DIFO stayed near the random level, where with independent ones the discriminator is near
+  chance to ~50k and DIFO takes off as the paper's does (docs/benchmarks.md, issue 29).
 - L_MSE is the mean of L^E over expert rows, as Eq. 7 writes it. The authors' code averages
   over expert and (zeroed) agent rows, i.e. half of that (official notes §1.6).
   ``mse_on_agent: true`` adds the mean of L^A over agent rows (the appendix ablation).
@@ -28,8 +31,8 @@ Choices, with reasons:
 - Inputs are normalised by a frozen expert-range map (see ``StateNormalizer``).
 - On pixels (official notes §1.8) the newest frame of s' is denoised by a 2D U-Net
   (``diffusion/unet2d.py``) whose every block gets label_table(c) + CNN(s); ``condition_crop``
-  is a random translation crop of s (a shift, never rescaled; not the authors'
-  RandomResizedCrop, see ``unet2d.py``), centred at reward time unless ``crop_at_reward``.
+  crops s in training, at reward time too with ``crop_at_reward``: by a random shift
+  (``condition_crop_mode: translate``) or the authors' RandomResizedCrop (``resized``).
 """
 
 from __future__ import annotations

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.vec_env import VecEnv
 
 from difo_cli.errors import RunError, clip
 from difo_cli.methods.registry import METHODS
@@ -41,19 +42,26 @@ def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) ->
     return agent
 
 
+def agent_envs(agent: BaseAlgorithm) -> VecEnv:
+    """The envs ``load_policy`` built the agent on (the caller closes them)."""
+    venv = agent.get_env()
+    if venv is None:
+        raise RuntimeError("load_policy returned an agent without envs")
+    return venv
+
+
 def record_run_videos(run: RunDir, checkpoint: str, n_episodes: int, deterministic: bool,
                       seed: int) -> list[Path]:
     """mp4s of the checkpoint's policy in ``<run>/videos/<checkpoint>-ep<i>.mp4``."""
     from difo_cli.rl.video import record_videos
 
     agent = load_policy(run, checkpoint, 1, seed)
-    venv = agent.get_env()
+    venv = agent_envs(agent)
     try:
         return record_videos(agent, task_of(run.recipe()), run.path / "videos", checkpoint, n_episodes,
                              deterministic, seed)
     finally:
-        if venv is not None:
-            venv.close()
+        venv.close()
 
 
 def evaluate_run(
@@ -66,9 +74,7 @@ def evaluate_run(
     from the policy as training episodes do (the paper's curves); the agent is built with
     ``seed``, so stochastic evaluations repeat too."""
     agent = load_policy(run, checkpoint, min(episodes, 10), seed)
-    venv = agent.get_env()
-    if venv is None:
-        raise RuntimeError("load_policy returned an agent without envs")
+    venv = agent_envs(agent)
     try:
         return evaluate(agent, venv, episodes, deterministic)
     finally:
