@@ -5,7 +5,7 @@ import pytest
 from conftest import ROOT, SMOKE
 
 from difo_cli import recipes
-from difo_cli.errors import RecipeError
+from difo_cli.errors import RecipeError, RunError
 
 SHIPPED = sorted(p for p in (ROOT / "recipes").glob("**/*.yaml") if p.parent.name != "sweeps")
 SWEEPS = sorted((ROOT / "recipes" / "sweeps").glob("*.yaml"))
@@ -107,3 +107,28 @@ def test_a_sweep_entry_brings_its_own_overrides_and_seeds(tmp_path: Path) -> Non
     assert points[2].recipe.budget.env_steps == 512 and points[0].recipe.budget.env_steps != 512
     assert [(p.recipe.name[-12:], p.seed) for p in plan(spec, spec_path, tmp_path / "runs")][-2:] == [
         ("batch_size32", 3), ("batch_size32", 4)]
+
+
+def test_a_sweep_refuses_to_skip_or_resume_a_run_of_another_recipe(tmp_path: Path) -> None:
+    """A finished run of a sweep point is skipped only if it ran the recipe the sweep resolves
+    now (where it ran, e.g. its torch threads, aside); one from before the recipe file was edited
+    is a clear error, not a silent skip."""
+    from difo_cli.runs import RunDir
+    from difo_cli.sweeps import grid_points, load_spec, plan
+
+    spec_path = tmp_path / "spec.yaml"
+    spec_path.write_text(f"format_version: 1\nname: edited\nrecipes: [{SMOKE / 'sine-difo.yaml'}]\n"
+                         "grid: {method.batch_size: [16]}\nseeds: [0, 1]\n")
+    spec = load_spec(spec_path)
+    (point,) = grid_points(spec, spec_path)
+    runs = tmp_path / "runs"
+
+    def finished_run(seed: int, recipe: recipes.Recipe) -> None:
+        RunDir.create(runs, recipe, seed, "difo sweep spec.yaml", "cpu").finish("finished")
+
+    finished_run(0, point.recipe.model_copy(update={"torch_threads": 2}))
+    assert [(p.seed, p.action) for p in plan(spec, spec_path, runs)] == [(0, "skip"), (1, "train")]
+    method = point.recipe.method.model_copy(update={"bce_weight": 0.5})
+    finished_run(1, point.recipe.model_copy(update={"method": method}))
+    with pytest.raises(RunError, match=r"s1__.*recipe\.yaml: ran another recipe .*bce_weight: 0\.5 -> "):
+        plan(spec, spec_path, runs)

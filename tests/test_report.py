@@ -370,14 +370,15 @@ def test_a_key_an_older_run_did_not_record_counts_at_the_value_it_keeps(tmp_path
 def test_the_keys_older_runs_lack_are_listed_at_the_schemas_defaults() -> None:
     """Every key today's schema resolves that a committed run's recipe does not record is in
     ``ADDED_KEYS``, at the value the schema fills in (the value the report counts it at)."""
-    from difo_cli.analysis.comparison import ADDED_KEYS, _flat
+    from difo_cli.analysis.comparison import ADDED_KEYS
+    from difo_cli.recipe_keys import flat_keys
     from difo_cli.recipes import Recipe
 
     lacking: dict[str, set[str]] = {}
     for path in RESULTS.rglob("recipe.yaml"):
         recorded = yaml.safe_load(path.read_text())
-        resolved = _flat(Recipe.model_validate(recorded).model_dump(mode="json"))
-        for key in resolved.keys() - _flat(recorded).keys():
+        resolved = flat_keys(Recipe.model_validate(recorded).model_dump(mode="json"))
+        for key in resolved.keys() - flat_keys(recorded).keys():
             lacking.setdefault(key, set()).add(resolved[key])
     assert lacking, "no committed run predates a key: nothing here is checked"
     assert {k: {json.dumps(v, sort_keys=True)} for k, v in ADDED_KEYS.items() if k in lacking} == lacking

@@ -29,6 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from difo_cli import recipes
 from difo_cli.errors import RecipeError, RunError, clip, shorten
 from difo_cli.files import held_by, lock_holder, try_lock, write_error
+from difo_cli.recipe_keys import counted, flat_keys
 from difo_cli.recipes import Recipe
 from difo_cli.runs import RunDir
 
@@ -135,11 +136,11 @@ def plan(spec: SweepSpec, spec_path: Path, runs_root: Path, extra: tuple[str, ..
             finished = [r for r in runs if r.status() == "finished"]
             resumable = [r for r in runs if r.status() in ("stopped", "failed") and r.has_resume_point()]
             if finished:
-                out.append(SweepPoint(recipe, seed, overrides, "skip", finished[-1].path))
+                out.append(SweepPoint(recipe, seed, overrides, "skip", _same_recipe(finished[-1], recipe)))
             elif any(r.status() == "running" for r in runs):
                 raise RunError(f"{recipe.name} seed {seed} is running already; wait for it or stop it")
             elif resumable:
-                out.append(SweepPoint(recipe, seed, overrides, "resume", resumable[-1].path))
+                out.append(SweepPoint(recipe, seed, overrides, "resume", _same_recipe(resumable[-1], recipe)))
             else:
                 out.append(SweepPoint(recipe, seed, overrides, "train"))
     return out
@@ -184,6 +185,21 @@ def hold(runs_root: Path, names: Iterable[str]) -> Iterator[None]:
     finally:
         for fd in held:
             os.close(fd)
+
+
+def _same_recipe(run: RunDir, recipe: Recipe) -> Path:
+    """The run's path, if it ran the recipe the sweep resolves now: one that predates an edit of
+    its recipe file would be skipped, or resumed with the old recipe, under the new one's name."""
+    ran = flat_keys(run.recipe().model_dump(mode="json"))
+    now = flat_keys(recipe.model_dump(mode="json"))
+    changed = sorted(k for k in ran.keys() | now.keys() if counted(k) and ran.get(k) != now.get(k))
+    if changed:
+        shown = ", ".join(f"{k}: {ran.get(k, '-')} -> {now.get(k, '-')}" for k in changed[:3])
+        more = f" and {len(changed) - 3} more" if len(changed) > 3 else ""
+        raise RunError(f"{run.path / 'recipe.yaml'}: ran another recipe than the sweep now gives "
+                       f"{recipe.name} ({shown}{more}); move that run out of {run.path.parent}, "
+                       "or rename the recipe, then run the sweep again")
+    return run.path
 
 
 def _runs_by_seed(folder: Path) -> dict[int, list[RunDir]]:

@@ -2,7 +2,7 @@
 rows of a report, and each row's value, the paper's band at the same env steps and the verdict.
 
 A row is one recipe as it ran: the runs of a task in one folder that share a recipe name and
-agree on every recipe key both record (except the keys in :data:`IGNORED_KEYS`; one in
+agree on every recipe key both record (except ``recipe_keys.IGNORED_KEYS``; one in
 :data:`ADDED_KEYS` that a run does not record counts at the value it keeps), so runs of one
 recipe at two budgets, or with another ``precision``, are two rows, each compared at its own
 budget, and so are the same recipe's runs kept in two folders (two experiments). Only finished
@@ -28,11 +28,10 @@ from difo_cli.analysis.levels import Levels
 from difo_cli.analysis.rundata import RunFiles
 from difo_cli.analysis.text import steps_text
 from difo_cli.errors import DifoError, RunError
+from difo_cli.recipe_keys import counted, flat_keys
 
 # Our curve is averaged over this many of the paper's logging intervals before the budget.
 SMOOTHING_POINTS = 5
-# Keys that do not change what a run learns: where and how fast it ran, and its resume points.
-IGNORED_KEYS = ("name", "seeds", "torch_threads", "device", "checkpoint")
 # Keys difo added after runs began recording their recipes, at the value that keeps what those
 # runs did (a key is added with such a default): a run that does not record one ran with it, so
 # it does not share a row with a run that set the key otherwise. The report reads run files
@@ -138,26 +137,15 @@ def read_entries(runs: list[RunFiles]) -> list[Entry]:
     return entries
 
 
-def _flat(node: Any, prefix: str = "") -> dict[str, str]:
-    """A recipe as ``{dotted key: JSON text}``, so two recipes compare key by key."""
-    if isinstance(node, dict):
-        return {k: v for key, value in node.items() for k, v in _flat(value, f"{prefix}{key}.").items()}
-    return {prefix[:-1]: json.dumps(node, sort_keys=True)}
-
-
 def _as_ran(recipe: dict[str, Any]) -> dict[str, str]:
     """The recipe flat, with the keys an older difo did not write at the value they keep."""
-    return {**{k: json.dumps(v, sort_keys=True) for k, v in ADDED_KEYS.items()}, **_flat(recipe)}
-
-
-def _counted(key: str) -> bool:
-    return not any(key == k or key.startswith(f"{k}.") for k in IGNORED_KEYS)
+    return {**{k: json.dumps(v, sort_keys=True) for k, v in ADDED_KEYS.items()}, **flat_keys(recipe)}
 
 
 def _conflicts(a: dict[str, str], b: dict[str, str]) -> set[str]:
     """Keys both recipes record with different values: a key only one of them has is one an
     older or newer difo did not write, and says nothing."""
-    return {k for k in a.keys() & b.keys() if _counted(k) and a[k] != b[k]}
+    return {k for k in a.keys() & b.keys() if counted(k) and a[k] != b[k]}
 
 
 def _difference(key: str, value: str) -> str:
