@@ -34,9 +34,10 @@ ANALYSIS = {
     "levels": set(),
     "rundata": set(),
     "paper": set(),
+    "recipe_keys": set(),
     "curves": {"levels", "paper", "rundata", "text"},
     "plots": {"curves"},
-    "comparison": {"curves", "levels", "paper", "rundata", "text"},
+    "comparison": {"curves", "levels", "paper", "recipe_keys", "rundata", "text"},
     "report": {"comparison", "curves", "levels", "paper", "plots", "rundata", "text"},
 }
 # Third-party packages that train, simulate or validate recipes: the analysis package imports none

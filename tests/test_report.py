@@ -371,7 +371,7 @@ def test_the_keys_older_runs_lack_are_listed_at_the_schemas_defaults() -> None:
     """Every key today's schema resolves that a committed run's recipe does not record is in
     ``ADDED_KEYS``, at the value the schema fills in (the value the report counts it at)."""
     from difo_cli.analysis.comparison import ADDED_KEYS
-    from difo_cli.recipe_keys import flat_keys
+    from difo_cli.analysis.recipe_keys import flat_keys
     from difo_cli.recipes import Recipe
 
     lacking: dict[str, set[str]] = {}

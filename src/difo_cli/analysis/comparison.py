@@ -2,7 +2,7 @@
 rows of a report, and each row's value, the paper's band at the same env steps and the verdict.
 
 A row is one recipe as it ran: the runs of a task in one folder that share a recipe name and
-agree on every recipe key both record (except ``recipe_keys.IGNORED_KEYS``; one in
+agree on every recipe key both record (except :data:`recipe_keys.IGNORED_KEYS`; one in
 :data:`ADDED_KEYS` that a run does not record counts at the value it keeps), so runs of one
 recipe at two budgets, or with another ``precision``, are two rows, each compared at its own
 budget, and so are the same recipe's runs kept in two folders (two experiments). Only finished
@@ -25,10 +25,10 @@ import numpy as np
 from difo_cli.analysis import paper
 from difo_cli.analysis.curves import Curve, collect_curves, one_run_per_seed, paper_of, recipe_label
 from difo_cli.analysis.levels import Levels
+from difo_cli.analysis.recipe_keys import counted, flat_keys
 from difo_cli.analysis.rundata import RunFiles
 from difo_cli.analysis.text import steps_text
 from difo_cli.errors import DifoError, RunError
-from difo_cli.recipe_keys import counted, flat_keys
 
 # Our curve is averaged over this many of the paper's logging intervals before the budget.
 SMOOTHING_POINTS = 5

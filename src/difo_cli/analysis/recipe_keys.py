@@ -1,6 +1,6 @@
 """A recipe as flat dotted keys, so two recipes compare key by key: the report groups runs by
 them, and a sweep checks that a run it would skip or resume is the recipe it now resolves.
-Imports nothing of difo's, so the report stays free of the schema and of torch."""
+Plain data, as all of ``analysis``: the report stays free of the schema and of torch."""
 
 from __future__ import annotations
 
