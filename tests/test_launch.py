@@ -155,8 +155,8 @@ seeds: [0, 1]
                            env={**os.environ, "COLUMNS": "250"})
     assert again.returncode == 0, again.stdout + again.stderr
     assert f"({len(stopped)} resumed)" in again.stdout
-    names = {"smoke-sine-difo-bce_weight0.1-env_steps3072-every1024",
-             "smoke-sine-difo-bce_weight1.0-env_steps3072-every1024"}
+    names = {"smoke-sine-difo-bce_weight0.1-every1024",
+             "smoke-sine-difo-bce_weight1.0-every1024"}
     assert {p.name for p in runs.iterdir()} == names
     for run in RunDir.find(runs):
         assert run.status() == "finished" and run.recipe().budget.env_steps == 3072

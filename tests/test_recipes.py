@@ -2,6 +2,7 @@ import math
 from pathlib import Path
 
 import pytest
+import yaml
 from conftest import ROOT, SMOKE
 
 from difo_cli import recipes
@@ -35,7 +36,7 @@ def test_shipped_sweeps_expand_to_valid_recipes(path: Path) -> None:
             node = recipe.model_dump(mode="json")
             for part in key.split("."):
                 node = node[part]
-            assert str(node) == value
+            assert node == yaml.safe_load(value)
 
 
 def test_paper_settings_in_pointmaze_recipe() -> None:
@@ -89,7 +90,8 @@ def test_bad_files(tmp_path: Path) -> None:
 
 def test_a_sweep_entry_brings_its_own_overrides_and_seeds(tmp_path: Path) -> None:
     """An entry ``{recipe, set, seeds}`` (issue 31: one budget per task): its overrides go into
-    its points' recipes and names, its seeds replace the spec's; a plain path keeps the spec's."""
+    its points' recipes and names (a budget in their recipes only), its seeds replace the
+    spec's; a plain path keeps the spec's."""
     from difo_cli.sweeps import grid_points, load_spec, plan
 
     spec_path = tmp_path / "spec.yaml"
@@ -102,8 +104,8 @@ def test_a_sweep_entry_brings_its_own_overrides_and_seeds(tmp_path: Path) -> Non
     points = grid_points(spec, spec_path)
     assert [(p.recipe.name, p.seeds) for p in points] == [
         ("smoke-sine-difo-batch_size16", [0]), ("smoke-sine-difo-batch_size32", [0]),
-        ("smoke-sine-gaifo-env_steps512-batch_size16", [3, 4]),
-        ("smoke-sine-gaifo-env_steps512-batch_size32", [3, 4])]
+        ("smoke-sine-gaifo-batch_size16", [3, 4]),
+        ("smoke-sine-gaifo-batch_size32", [3, 4])]
     assert points[2].recipe.budget.env_steps == 512 and points[0].recipe.budget.env_steps != 512
     assert [(p.recipe.name[-12:], p.seed) for p in plan(spec, spec_path, tmp_path / "runs")][-2:] == [
         ("batch_size32", 3), ("batch_size32", 4)]

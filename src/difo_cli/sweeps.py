@@ -94,10 +94,14 @@ def _override(key: str, value: Any) -> str:
 
 
 def _tag(overrides: tuple[str, ...]) -> str:
-    """``("demos.n_trajectories=25",)`` → ``n_trajectories25``."""
+    """``("demos.n_trajectories=25",)`` → ``n_trajectories25``. The budget is left out: it says
+    how far a recipe runs, not which recipe it is, so one point at a larger budget names the
+    same runs as the same point at a smaller one."""
     parts = []
     for text in overrides:
         key, value = text.split("=", 1)
+        if key.startswith("budget."):
+            continue
         parts.append(re.sub(r"[^A-Za-z0-9_.]+", "", f"{key.rsplit('.', 1)[-1]}{value}"))
     return "-".join(parts)
 
@@ -117,7 +121,8 @@ def grid_points(spec: SweepSpec, spec_path: Path, extra: tuple[str, ...] = ()) -
         own = tuple(_override(k, v) for k, v in entry.set.items())
         for combo in combos:
             overrides = own + combo
-            name = f"{base.name}-{_tag(overrides)}" if overrides else base.name
+            tag = _tag(overrides)
+            name = f"{base.name}-{tag}" if tag else base.name
             recipe = recipes.load(path, [*extra, *overrides, f"name={name}"])
             points.append(GridPoint(recipe, overrides, list(entry.seeds or spec.seeds)))
     names = [p.recipe.name for p in points]
