@@ -413,10 +413,21 @@ def test_a_full_disk_while_a_dataset_is_written(tmp_path: Path) -> None:
 
 @pytest.fixture(scope="module")
 def resumable(tmp_path_factory: pytest.TempPathFactory) -> RunDir:
-    """A run with resume points at 256 (previous) and 512 (newest), marked failed at 512."""
+    """A run with resume points at 256 (previous) and 512 (newest) that failed at its end, 640,
+    as it wrote the resume point there."""
+    from difo_cli.methods.recording import Recorder
+
+    def fail(*_: Any) -> None:
+        raise RuntimeError("a failure at the end of training")
+
     recipe = recipes.load(SINE, [*FIXED, "budget.env_steps=640", "checkpoint.every=256", "eval.every=256"])
-    run, _ = training.train(recipe, 0, tmp_path_factory.mktemp("resumable"), DATASETS, "pytest")
-    run.update_meta(status="failed")
+    root = tmp_path_factory.mktemp("resumable")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(Recorder, "save_last_resume_point", fail)
+        with pytest.raises(RuntimeError, match="end of training"):
+            training.train(recipe, 0, root, DATASETS, "pytest")
+    (run,) = RunDir.find(root)
+    assert run.status() == "failed"
     return run
 
 
@@ -453,7 +464,7 @@ def test_a_damaged_newest_resume_point_falls_back_to_the_one_before(resumable: R
     steps = [r["env_steps"] for r in run.metrics()]
     assert steps == list(range(64, 641, 64)) and run.meta()["status"] == "finished"
     assert (run.checkpoint_dir("resume-damaged") / filename).exists()  # set aside to look at
-    assert run.check_resume_point() is None  # the newest is whole again (at 512)
+    assert run.check_resume_point() is None  # the newest is whole again (at 640, the end)
 
 
 def test_no_usable_resume_point_is_one_line_and_writes_nothing(resumable: RunDir, tmp_path: Path) -> None:

@@ -218,6 +218,7 @@ def test_resume_without_a_resume_point_leaves_the_run_as_it_was(tmp_path: Path) 
     from difo_cli.workflows.training import train
 
     run, _ = train(recipes.load(SMOKE / "sine-difo.yaml"), 0, tmp_path, ROOT / "datasets", "pytest")
+    shutil.rmtree(run.checkpoint_dir("resume"))  # as a run that failed before its first resume point
     run.update_meta(status="failed")
     done = subprocess.run(difo("train", "--resume", str(run.path)), cwd=ROOT, capture_output=True, text=True)
     assert done.returncode == 2 and "no resume point" in done.stderr and "checkpoint.every" in done.stderr

@@ -39,7 +39,9 @@ class SeedJob:
     datasets_root: Path
     command: str
     torch_threads: int
-    resume: Path | None = None  # continue this stopped run instead of starting a new one
+    resume: Path | None = None  # continue this stopped (or, with ``budget``, finished) run
+    budget: tuple[str, int] | None = None  # the larger budget it goes on to (unit, total)
+    after: int | None = None  # the job whose run this one extends, once that one has finished
 
     def new_log_path(self) -> Path:
         stamp = time.strftime("%Y%m%d-%H%M%S")
@@ -114,7 +116,7 @@ def _train_logged(index: int, job: SeedJob, log_path: Path, reports: Any, log: I
             run = RunDir(job.resume)
             on_run_created(run)
             result = resume(run, job.datasets_root, job.command, report,
-                            on_notice=lambda line: print(f"note: {line}", file=log))
+                            on_notice=lambda line: print(f"note: {line}", file=log), budget=job.budget)
         else:
             run, result = train(job.recipe, job.seed, job.runs_root, job.datasets_root, job.command,
                                 report, on_run_created=on_run_created)
@@ -177,8 +179,15 @@ class _Pool:
             asked = stopping.requested()
             if asked is not None and not self.stop_flag.value:
                 self.stop_flag.value = asked  # every worker stops at its next safe point
-            while self.pending and len(self.running) < self.workers and not self.stop_flag.value:
-                self.start(*self.pending.pop(0))
+            while len(self.running) < self.workers and not self.stop_flag.value:
+                ready = next((n for n, (_, job) in enumerate(self.pending)
+                              if job.after is None or job.after in self.done), None)
+                if ready is None:
+                    break
+                index, job = self.pending.pop(ready)
+                chained = self.chained(index, job)
+                if chained is not None:
+                    self.start(index, chained)
             try:
                 index, report = self.reports.get(timeout=0.25)
             except queue.Empty:
@@ -201,6 +210,15 @@ class _Pool:
                 if isinstance(report, Path):
                     self.run_paths[index] = report
                 self.on_report(index, report)
+
+    def chained(self, index: int, job: SeedJob) -> SeedJob | None:
+        """The job, given the run it extends once that job is done; None when that run did not
+        finish (its outcome then says so)."""
+        outcome = chain_outcome(job, self.done)
+        if outcome is not None:
+            self.done[index] = outcome
+            return None
+        return job if job.after is None else replace(job, resume=self.done[job.after].run_path)
 
     def start(self, index: int, job: SeedJob) -> None:
         log_path = job.new_log_path()
@@ -240,12 +258,27 @@ class _Pool:
         return [replace(o, signum=None) for o in outcomes]
 
 
+def chain_outcome(job: SeedJob, done: dict[int, SeedOutcome]) -> SeedOutcome | None:
+    """For a job that extends another job's run: its outcome when that run did not finish (it
+    does not start then), else None."""
+    if job.after is None:
+        return None
+    before = done[job.after]
+    if before.error is None and before.stopped is None and before.run_path is not None:
+        return None
+    why = "failed" if before.error is not None else "stopped"
+    return SeedOutcome(job.seed, before.log_path, before.run_path, error=(
+        f"not started: the run it extends {why} ({before.run_path or 'before its run directory existed'}); "
+        "run the sweep again once that one is mended"))
+
+
 def run_ray(jobs: Sequence[SeedJob], address: str | None, on_report: OnReport) -> list[SeedOutcome]:
     """Submit ``jobs`` as Ray tasks to the cluster at ``address`` (``None``: Ray's own lookup,
     ``RAY_ADDRESS`` or a local instance). Each task asks for the recipe's torch threads as CPUs
     and a GPU when the recipe says ``device: cuda``; run directories and logs are written where
     the paths point, so on several machines ``--runs`` and ``--datasets`` must be a shared
-    filesystem. Outcomes come back in the order of ``jobs``."""
+    filesystem. A job that extends another job's run is submitted once that one is done.
+    Outcomes come back in the order of ``jobs``."""
     import ray
     from ray.util.queue import Empty, Queue
 
@@ -257,26 +290,36 @@ def run_ray(jobs: Sequence[SeedJob], address: str | None, on_report: OnReport) -
                         "check the address and that the cluster is up") from None
     reports = Queue()
     remote = ray.remote(run_seed)
-    refs, logs = [], []
-    for index, job in enumerate(jobs):
-        cpus = job.recipe.torch_threads or job.torch_threads
-        gpus = 1 if job.recipe.device == "cuda" else 0
-        logs.append(job.new_log_path())
-        refs.append(remote.options(num_cpus=cpus, num_gpus=gpus, max_retries=0).remote(
-            index, job, logs[-1], reports))
-    pending = list(refs)
-    while pending:
-        _, pending = ray.wait(pending, num_returns=len(pending), timeout=0.25)
-        try:
-            while True:
-                index, report = reports.get_nowait()
-                on_report(index, report)
-        except Empty:
-            pass
-    outcomes = []
-    for job, ref, log_path in zip(jobs, refs, logs, strict=True):
-        try:
-            outcomes.append(ray.get(ref))
-        except Exception as err:  # the task's worker died, or Ray lost it
-            outcomes.append(SeedOutcome(job.seed, log_path, error=f"Ray task failed: {type(err).__name__}"))
-    return outcomes
+    done: dict[int, SeedOutcome] = {}
+    waiting = list(enumerate(jobs))
+    while waiting:  # in waves: a job that extends another job's run goes once that one is done
+        wave = [(i, job) for i, job in waiting if job.after is None or job.after in done]
+        waiting = [(i, job) for i, job in waiting if not (job.after is None or job.after in done)]
+        submitted = []
+        for index, job in wave:
+            outcome = chain_outcome(job, done)
+            if outcome is not None:
+                done[index] = outcome
+                continue
+            if job.after is not None:
+                job = replace(job, resume=done[job.after].run_path)
+            cpus = job.recipe.torch_threads or job.torch_threads
+            gpus = 1 if job.recipe.device == "cuda" else 0
+            log_path = job.new_log_path()
+            submitted.append((index, job, log_path, remote.options(
+                num_cpus=cpus, num_gpus=gpus, max_retries=0).remote(index, job, log_path, reports)))
+        pending = [ref for *_, ref in submitted]
+        while pending:
+            _, pending = ray.wait(pending, num_returns=len(pending), timeout=0.25)
+            try:
+                while True:
+                    index, report = reports.get_nowait()
+                    on_report(index, report)
+            except Empty:
+                pass
+        for index, job, log_path, ref in submitted:
+            try:
+                done[index] = ray.get(ref)
+            except Exception as err:  # the task's worker died, or Ray lost it
+                done[index] = SeedOutcome(job.seed, log_path, error=f"Ray task failed: {type(err).__name__}")
+    return [done[i] for i in range(len(jobs))]

@@ -336,6 +336,22 @@ def load(path: str | Path, overrides: list[str] | None = None) -> Recipe:
     return validate(raw, str(path))
 
 
+def with_budget(recipe: Recipe, total: int, source: str) -> Recipe:
+    """``recipe`` trained on to ``total`` (in its budget's unit), for a run extended past the
+    budget it was started with; refused in one line where the recipe depends on its budget,
+    since the run so far was trained under the old one."""
+    fix = "train a new run at the larger budget instead"
+    if recipe.checkpoint.at_fractions:
+        raise RecipeError(f"{source}: key 'checkpoint.at_fractions' ({recipe.checkpoint.at_fractions}) "
+                          f"kept checkpoints at fractions of the budget {recipe.budget.total:,}, which "
+                          f"mean other steps at {total:,}; {fix} (with checkpoint.at_fractions=[] to "
+                          "extend it later)")
+    sized = recipe.method.sized_by_budget(recipe.budget.total, recipe.rl.n_envs)
+    if sized is not None:
+        raise RecipeError(f"{source}: key {sized}; {fix}")
+    return recipe.model_copy(update={"budget": BudgetConfig.model_validate({recipe.budget.unit: total})})
+
+
 def dump(recipe: Recipe) -> str:
     """The resolved recipe as YAML that :func:`load` reads back to an equal object."""
     return yaml.safe_dump(recipe.model_dump(mode="json"), sort_keys=False)

@@ -205,6 +205,12 @@ class RunDir(RunFiles):
     def recipe(self) -> Recipe:
         return recipes.load(self.path / "recipe.yaml")
 
+    def write_recipe(self, recipe: Recipe) -> None:
+        """The run's recipe replaced (a finished run extended to a larger budget), seed kept."""
+        single = recipe.model_copy(update={"seeds": [self.seed()]})
+        atomic_write_text(self.path / "recipe.yaml", recipes.dump(single))
+        self._recipe = None
+
     def seed(self) -> int:
         seed = self.meta().get("seed")
         if not isinstance(seed, int) or isinstance(seed, bool):
@@ -352,6 +358,13 @@ class RunDir(RunFiles):
         raise RunError(f"{self.path}: no usable resume point: "
                        + "; ".join(f"{bad}: {clip(what, 100)}" for bad, what in problems)
                        + "; train it again (or restore checkpoints/ from a backup)")
+
+    def resume_point_step(self) -> int:
+        """The step of the resume point :meth:`check_resume_point` chose."""
+        if self._resume_from is None:
+            self.check_resume_point()
+        assert self._resume_from is not None
+        return int(read_json(self._resume_from / "state.json")["step"])
 
     def load_resume_point(self) -> tuple[dict[str, Any], dict[str, np.ndarray], dict[str, Any]]:
         if self._resume_from is None:

@@ -5,9 +5,14 @@ instead be ``{recipe: PATH, set: {key: value}, seeds: [...]}``, overrides and se
 for a set of runs whose budgets differ per task), a ``grid``
 of override keys to value lists (their Cartesian product), ``variants`` (override sets taken
 together, for values that only make sense as a pair, like a loss ratio) and the seeds. Each grid point gets
-its own recipe name, ``<recipe name>-<key><value>…``, so its runs land in their own folder and
-plot as their own curve. Planning against the runs root makes a sweep resumable: a point whose
-run finished is skipped, one that was stopped continues from its resume point.
+its own recipe name, ``<recipe name>-<key><value>…`` (budgets aside), so its runs land in their
+own folder and plot as their own curve. Planning against the runs root makes a sweep resumable:
+a point whose run finished is skipped, one that was stopped continues from its resume point.
+
+Two points may name the same runs when their recipes differ only in the budget, the later one
+larger: it extends the earlier one's runs (``difo train --resume RUN --set budget…``) once they
+have finished, instead of training new ones, so a spec can take a run further later in its
+order (issue 43: rows past the take-off extend earlier rows' runs).
 """
 
 from __future__ import annotations
@@ -69,11 +74,23 @@ class GridPoint(NamedTuple):
 
 @dataclass(frozen=True)
 class SweepPoint:
+    """One run of the sweep and what the sweep does with it: ``train`` a new run; ``resume`` a
+    stopped one (to this point's budget); ``extend`` a finished one to this point's larger
+    budget, ``run``, or, when ``after`` is set, the run that point (an index into the plan)
+    trains; ``skip`` one that is at or past this point's budget."""
+
     recipe: Recipe
     seed: int
     overrides: tuple[str, ...]
-    action: Literal["train", "resume", "skip"]
+    action: Literal["train", "resume", "extend", "skip"]
     run: Path | None = None
+    after: int | None = None
+    new_budget: bool = False  # the run goes on to this point's budget, not its recipe's
+
+    @property
+    def budget(self) -> tuple[str, int] | None:
+        """The budget a resumed or extended run goes on to, where it is not the run's own."""
+        return (self.recipe.budget.unit, self.recipe.budget.total) if self.new_budget else None
 
 
 def load_spec(path: Path) -> SweepSpec:
@@ -125,30 +142,91 @@ def grid_points(spec: SweepSpec, spec_path: Path, extra: tuple[str, ...] = ()) -
             name = f"{base.name}-{tag}" if tag else base.name
             recipe = recipes.load(path, [*extra, *overrides, f"name={name}"])
             points.append(GridPoint(recipe, overrides, list(entry.seeds or spec.seeds)))
-    names = [p.recipe.name for p in points]
-    if len(set(names)) != len(names):
-        raise RecipeError(f"{spec_path}: two grid points share a recipe name; give the recipes "
-                          "different names")
+    _check_shared_names(points, spec_path)
     return points
 
 
+def _check_shared_names(points: list[GridPoint], spec_path: Path) -> None:
+    """Points of one name must be one recipe at growing budgets (the later extends the earlier)."""
+    first: dict[str, GridPoint] = {}
+    for point in points:
+        name = point.recipe.name
+        earlier = first.get(name)
+        first[name] = point
+        if earlier is None:
+            continue
+        if _differing_keys(earlier.recipe, point.recipe):
+            raise RecipeError(f"{spec_path}: two grid points share the recipe name {name}; give the "
+                              "recipes different names")
+        if point.recipe.budget.total <= earlier.recipe.budget.total:
+            raise RecipeError(f"{spec_path}: {name} comes again at budget {point.recipe.budget.total:,}, "
+                              f"not past the {earlier.recipe.budget.total:,} before it; a later point "
+                              "of the same recipe extends the earlier one's runs, so give it the "
+                              "larger budget")
+
+
 def plan(spec: SweepSpec, spec_path: Path, runs_root: Path, extra: tuple[str, ...] = ()) -> list[SweepPoint]:
-    out = []
+    """What the sweep does with each of its runs, from what the runs root holds now."""
+    out: list[SweepPoint] = []
+    chains: dict[tuple[str, int], _Chain] = {}
     for recipe, overrides, seeds in grid_points(spec, spec_path, extra):
         existing = _runs_by_seed(runs_root / recipe.name)
         for seed in seeds:
-            runs = existing.get(seed, [])
-            finished = [r for r in runs if r.status() == "finished"]
-            resumable = [r for r in runs if r.status() in ("stopped", "failed") and r.has_resume_point()]
-            if finished:
-                out.append(SweepPoint(recipe, seed, overrides, "skip", _same_recipe(finished[-1], recipe)))
-            elif any(r.status() == "running" for r in runs):
-                raise RunError(f"{recipe.name} seed {seed} is running already; wait for it or stop it")
-            elif resumable:
-                out.append(SweepPoint(recipe, seed, overrides, "resume", _same_recipe(resumable[-1], recipe)))
-            else:
-                out.append(SweepPoint(recipe, seed, overrides, "train"))
+            chain = chains.get((recipe.name, seed))
+            if chain is None:
+                chain = chains[(recipe.name, seed)] = _Chain.of(existing.get(seed, []), recipe, seed)
+            out.append(chain.next_point(recipe, seed, overrides, len(out)))
     return out
+
+
+@dataclass
+class _Chain:
+    """The run of one (recipe name, seed) as the plan goes through its points: the run there is,
+    the budget its recipe (or the last point planned for it) gives, how far it got, and whether
+    it has finished there."""
+
+    run: RunDir | None
+    target: int
+    progress: int
+    finished: bool
+    index: int | None = None  # the point of the plan that trains, resumes or extends it last
+
+    @classmethod
+    def of(cls, runs: list[RunDir], recipe: Recipe, seed: int) -> _Chain:
+        finished = [r for r in runs if r.status() == "finished"]
+        resumable = [r for r in runs if r.status() in ("stopped", "failed") and r.has_resume_point()]
+        if finished:
+            run = _same_recipe(finished[-1], recipe)
+            total = run.recipe().budget.total
+            return cls(run, total, total, True)
+        if any(r.status() == "running" for r in runs):
+            raise RunError(f"{recipe.name} seed {seed} is running already; wait for it or stop it")
+        if resumable:
+            run = _same_recipe(resumable[-1], recipe)
+            return cls(run, run.recipe().budget.total, run.progress(), False)
+        return cls(None, 0, 0, False)
+
+    def past(self, total: int) -> bool:
+        """Whether the run is (or will be, by the points planned so far) at or past ``total``
+        when this point comes: finished there, or stopped past it on its way to a larger budget."""
+        if self.index is not None or self.finished:
+            return self.target >= total
+        return self.run is not None and self.progress >= total and self.target > total
+
+    def next_point(self, recipe: Recipe, seed: int, overrides: tuple[str, ...], index: int) -> SweepPoint:
+        total = recipe.budget.total
+        path = None if self.run is None else self.run.path
+        if self.past(total):
+            return SweepPoint(recipe, seed, overrides, "skip", path)
+        if self.index is not None:  # an earlier point of this sweep trains the run first
+            point = SweepPoint(recipe, seed, overrides, "extend", after=self.index, new_budget=True)
+        elif self.run is None:
+            point = SweepPoint(recipe, seed, overrides, "train")
+        else:
+            point = SweepPoint(recipe, seed, overrides, "extend" if self.finished else "resume", path,
+                               new_budget=self.target != total)
+        self.target, self.index = total, index
+        return point
 
 
 SWEEP_LOCK = ".sweep.lock"
@@ -192,19 +270,28 @@ def hold(runs_root: Path, names: Iterable[str]) -> Iterator[None]:
             os.close(fd)
 
 
-def _same_recipe(run: RunDir, recipe: Recipe) -> Path:
-    """The run's path, if it ran the recipe the sweep resolves now: one that predates an edit of
-    its recipe file would be skipped, or resumed with the old recipe, under the new one's name."""
-    ran = flat_keys(run.recipe().model_dump(mode="json"))
+def _differing_keys(a: Recipe, b: Recipe) -> list[str]:
+    """The keys in which two recipes compute differently, their budgets aside."""
+    one, two = flat_keys(a.model_dump(mode="json")), flat_keys(b.model_dump(mode="json"))
+    return sorted(k for k in one.keys() | two.keys()
+                  if counted(k) and not k.startswith("budget.") and one.get(k) != two.get(k))
+
+
+def _same_recipe(run: RunDir, recipe: Recipe) -> RunDir:
+    """The run, if it ran the recipe the sweep resolves now, budgets aside: one that predates an
+    edit of its recipe file would be skipped, or resumed with the old recipe, under the new one's
+    name."""
+    ran_recipe = run.recipe()
+    changed = _differing_keys(ran_recipe, recipe)
+    ran = flat_keys(ran_recipe.model_dump(mode="json"))
     now = flat_keys(recipe.model_dump(mode="json"))
-    changed = sorted(k for k in ran.keys() | now.keys() if counted(k) and ran.get(k) != now.get(k))
     if changed:
         shown = ", ".join(f"{k}: {ran.get(k, '-')} -> {now.get(k, '-')}" for k in changed[:3])
         more = f" and {len(changed) - 3} more" if len(changed) > 3 else ""
         raise RunError(f"{run.path / 'recipe.yaml'}: ran another recipe than the sweep now gives "
                        f"{recipe.name} ({shown}{more}); move that run out of {run.path.parent}, "
                        "or rename the recipe, then run the sweep again")
-    return run.path
+    return run
 
 
 def _runs_by_seed(folder: Path) -> dict[int, list[RunDir]]:

@@ -56,8 +56,9 @@ class RunFiles:
         self._recipe: dict[str, Any] | None = None
 
     def recipe_data(self) -> dict[str, Any]:
-        """``recipe.yaml`` as written, keys the current code does not know included; read once,
-        as a run writes it once, when it is created (do not change what it returns)."""
+        """``recipe.yaml`` as written, keys the current code does not know included; read once
+        (a run writes it when it is created, and again only when it is extended to a larger
+        budget; do not change what it returns)."""
         if self._recipe is None:
             self._recipe = self._read_recipe()
         return self._recipe
@@ -130,6 +131,12 @@ class RunFiles:
         if rows and (not unit or not all(c in rows[0] for c in ("return_mean", "success_rate"))):
             raise damaged(path, f"its columns are not {PROGRESS_COLUMNS[0]}, {', '.join(EVAL_COLUMNS)}")
         return rows
+
+    def progress(self) -> int:
+        """The last step (env steps or batches) the run recorded in metrics.jsonl or eval.csv;
+        0 before its first row."""
+        unit = self.unit()
+        return int(max((row.get(unit, 0) for row in [*self.metrics(), *self.evals()]), default=0))
 
     def unit(self) -> str:
         """What the run counts (``env_steps`` or ``batches``): the recipe's rule (env steps when

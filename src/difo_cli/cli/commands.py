@@ -22,6 +22,7 @@ from difo_cli.cli.checks import (
     check_seed,
     check_seed_options,
     check_task,
+    extension_budget,
 )
 from difo_cli.cli.options import AddressOpt, DatasetsOpt, JsonOpt, LauncherOpt, RunsOpt, command_line, given
 from difo_cli.cli.progress import expert_training_printer
@@ -104,8 +105,10 @@ def train_expert(
 def train(
     ctx: typer.Context,
     recipe_path: Annotated[Path | None, typer.Argument(metavar="RECIPE", help="Recipe YAML file.")] = None,
-    resume: Annotated[Path | None, typer.Option(
-        help="Continue this stopped run from its last resume point instead (no RECIPE).")] = None,
+    resume: Annotated[Path | None, typer.Option(help=(
+        "Continue this stopped run from its last resume point instead (no RECIPE); with "
+        "--set budget.env_steps=N (or budget.batches=N), also a finished one, to that larger budget."
+    ))] = None,
     seeds: Annotated[int | None, typer.Option(help="Run N seeds: START..START+N-1.")] = None,
     start_seed: Annotated[int, typer.Option(help="First seed for --seeds.")] = 0,
     seed: Annotated[int | None, typer.Option(help="Run this one seed.")] = None,
@@ -126,11 +129,11 @@ def train(
         check_range("--jobs", jobs, 1, what="seeds trained at once")
         check_launcher(launcher, address)
         if resume is not None:
-            if (recipe_path is not None or seeds is not None or seed is not None or set_
+            if (recipe_path is not None or seeds is not None or seed is not None
                     or given(ctx, "start_seed") or collect_missing or launcher != "local"):
                 raise DifoError("--resume RUN_DIR continues that run as it was recorded, here; give "
-                                "no RECIPE, --seed(s), --start-seed, --set, --collect or --launcher with it")
-            training.resume_run(resume, datasets, command_line(ctx))
+                                "no RECIPE, --seed(s), --start-seed, --collect or --launcher with it")
+            training.resume_run(resume, datasets, command_line(ctx), extension_budget(set_ or []))
             return
         if recipe_path is None:
             raise DifoError("give a RECIPE to train, or --resume RUN_DIR")

@@ -53,17 +53,17 @@ def check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> None:
             load_task_demos(recipe, datasets)
 
 
-def resume_run(run_dir: Path, datasets: Path, command: str) -> None:
-    """Continue a stopped run here, behind a progress bar."""
+def resume_run(run_dir: Path, datasets: Path, command: str, budget: tuple[str, int] | None = None) -> None:
+    """Continue a stopped run here (or extend a finished one to ``budget``), behind a progress bar."""
     from difo_cli.runs import RunDir
     from difo_cli.stopping import stop_on_signals
     from difo_cli.workflows.training import resume
 
     run = RunDir.open(run_dir)
-    with stop_on_signals(), training_bar(f"resume seed {run.meta().get('seed')}",
-                                         run.recipe().budget.total) as show:
+    total = budget[1] if budget is not None else run.recipe().budget.total
+    with stop_on_signals(), training_bar(f"resume seed {run.meta().get('seed')}", total) as show:
         result = resume(run, datasets, command, show,
-                        on_notice=lambda line: print_problem("note", line, colour="yellow"))
+                        on_notice=lambda line: print_problem("note", line, colour="yellow"), budget=budget)
     print_results([(run.meta().get("seed", "?"), run, result)], "final evaluation")
 
 
@@ -205,11 +205,15 @@ def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where) -> 
 def _print_plan(name: str, points: Sequence[SweepPoint], todo: Sequence[SweepPoint]) -> None:
     listing = table("run", "seed", "overrides", "action", wrap=("overrides",), title=f"sweep {name}")
     for pt in points:
-        listing.add_row(pt.recipe.name, str(pt.seed), " ".join(pt.overrides) or "–",
-                        pt.action + (f" ({pt.run})" if pt.run else ""))
+        where = (f" ({pt.run})" if pt.run else f" (the run of line {pt.after + 1}, once it has finished)"
+                 if pt.after is not None else "")
+        to = f" to {pt.recipe.budget.total:,}" if pt.budget is not None else ""
+        listing.add_row(pt.recipe.name, str(pt.seed), " ".join(pt.overrides) or "–", pt.action + to + where)
     print_table(listing)
+    extended = sum(pt.action == "extend" for pt in todo)
     console.print(f"{len(points)} runs: {len(todo)} to run "
-                  f"({sum(pt.action == 'resume' for pt in todo)} resumed), "
+                  f"({sum(pt.action == 'resume' for pt in todo)} resumed"
+                  + (f", {extended} extended" if extended else "") + "), "
                   f"{len(points) - len(todo)} finished already")
 
 
@@ -219,8 +223,11 @@ def _sweep(points: Sequence[SweepPoint], todo: Sequence[SweepPoint], where: Wher
 
     workers = min(where.jobs or launch.default_jobs(len(todo)), len(todo))
     threads = launch.threads_per_job(workers)
+    job_of = {id(pt): n for n, pt in enumerate(todo)}
     seed_jobs = [launch.SeedJob(pt.recipe, pt.seed, where.runs.resolve(), where.datasets.resolve(),
-                                where.command, threads, pt.run and pt.run.resolve()) for pt in todo]
+                                where.command, threads, pt.run and pt.run.resolve(), pt.budget,
+                                None if pt.after is None else job_of[id(points[pt.after])])
+                 for pt in todo]
     labels = [f"{pt.recipe.name} s{pt.seed}" for pt in todo]
     try:
         _print_outcomes(_run_jobs(seed_jobs, labels, workers, where), labels)

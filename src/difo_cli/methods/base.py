@@ -53,6 +53,11 @@ class MethodSettings(BaseModel):
     budget_unit: ClassVar[str] = "env_steps"
     rl_algos: ClassVar[tuple[str, ...]] = ("sac", "ppo")
 
+    def sized_by_budget(self, total: int, n_envs: int) -> str | None:
+        """The key whose effect a run's budget ``total`` fixed when the run started (so the run
+        cannot be extended to another budget), with why; None when there is none."""
+        return None
+
 
 class AdversarialConfig(MethodSettings):
     """Settings every adversarial method shares (official notes §2.1–2.2)."""

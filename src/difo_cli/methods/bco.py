@@ -56,6 +56,16 @@ class BCOConfig(MethodSettings):
     ent_weight: Annotated[float, Field(ge=0)] = 1e-4
     l2_weight: Annotated[float, Field(ge=0)] = 1e-3
 
+    def buffer_capacity(self, total: int, n_envs: int) -> int:
+        """No more rows than the run can fill."""
+        return min(self.buffer_size, total + n_envs)
+
+    def sized_by_budget(self, total: int, n_envs: int) -> str | None:
+        if self.buffer_capacity(total, n_envs) < self.buffer_size:
+            return (f"method.buffer_size ({self.buffer_size:,}): the agent buffer was sized to the "
+                    f"budget ({self.buffer_capacity(total, n_envs):,} rows) when the run started")
+        return None
+
 
 class InverseDynamics(nn.Module):
     """I(s, s') → a on expert-range-normalised states (on pixels: s and s' stacked as channels
@@ -128,7 +138,7 @@ class BCOTrainer:
         self.inverse = InverseDynamics(obs, act_dim, list(config.inverse_hidden),
                                        make_normalizer(obs, pairs)).to(device)
         self.inverse_optimizer = torch.optim.Adam(self.inverse.parameters(), lr=config.inverse_lr, fused=True)
-        self.buffer = AgentTransitionBuffer(min(config.buffer_size, self.total_steps + n_envs), obs, act_dim,
+        self.buffer = AgentTransitionBuffer(config.buffer_capacity(self.total_steps, n_envs), obs, act_dim,
                                             device)
         self.fitter = BCFitter(self.agent.policy, config.lr, config.ent_weight,  # type: ignore[arg-type]
                                config.l2_weight)

@@ -99,14 +99,16 @@ class Recorder:
     def after_round(self, steps: int, trainer: Recorded, done: bool = False,
                     checkpoint: bool = True) -> None:
         """What is due after a round that ended at ``steps``: a metrics row, an evaluation, a
-        resume point (unless ``done``, or ``checkpoint`` is False because the trainer saves its
-        own at a safer moment), then a progress report. ``done`` forces the row and the
-        evaluation."""
+        resume point (unless ``checkpoint`` is False because the trainer saves its own at a
+        safer moment), then a progress report. ``done`` (the budget is reached) forces the row,
+        the evaluation and the resume point."""
         if steps >= self.next_log or done:
             self.write_metrics(steps, trainer.metrics_row())
         if steps >= self.next_eval or done:
             self.evaluate(trainer, steps)
-        if checkpoint and not done:
+        if done:
+            self.save_last_resume_point(steps, trainer)
+        elif checkpoint:
             self.checkpoint_if_due(steps, trainer)
         self.report(steps, *trainer.train_stats())
 
@@ -133,12 +135,19 @@ class Recorder:
         return stopping.at_safe_point(steps if self.last_resume_step == steps else None)
 
     def finish(self, steps: int, trainer: Recorded) -> EvalResult:
-        """The last metrics row and evaluation, unless the last round already wrote them."""
+        """The last metrics row, evaluation and resume point, unless written already."""
         if self.last_log_step != steps:
             self.write_metrics(steps, trainer.metrics_row())
-        if self.last_eval is None or self.last_eval_step != steps:
-            return self.evaluate(trainer, steps)
-        return self.last_eval
+        result = (self.evaluate(trainer, steps) if self.last_eval is None or self.last_eval_step != steps
+                  else self.last_eval)
+        self.save_last_resume_point(steps, trainer)
+        return result
+
+    def save_last_resume_point(self, steps: int, trainer: Recorded) -> None:
+        """The resume point at the budget, after the last evaluation, so that the finished run
+        can be extended to a larger budget from exactly where it ended."""
+        if self.sink is not None and self.last_resume_step != steps:
+            self.save_resume_point(steps, trainer.resume_point())
 
     # ----------------------------------------------------------------- resume points
 

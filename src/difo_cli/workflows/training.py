@@ -10,6 +10,7 @@ from pathlib import Path
 
 import torch
 
+from difo_cli import recipes
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec
 from difo_cli.errors import RunError, WriteError
@@ -20,6 +21,8 @@ from difo_cli.rl.evaluation import EvalResult
 from difo_cli.runs import RunDir, resolve_device, seed_everything
 from difo_cli.stopping import RunStopped
 from difo_cli.workflows.inputs import load_task_demos
+
+Budget = tuple[str, int]  # ("env_steps" or "batches", the total)
 
 
 def schedule_of(recipe: Recipe) -> Schedule:
@@ -133,27 +136,50 @@ def train(
     return run, _run_trainer(run, trainer.learn, trainer)
 
 
-def _check_resumable(run: RunDir) -> None:
-    status = run.status()
-    if status in ("running", "finished"):
-        why = "is still running" if status == "running" else "has finished"
-        raise RunError(f"{run.path} {why}; --resume continues a stopped or failed run")
+def _check_resumable(run: RunDir, budget: Budget | None) -> Recipe:
+    """The recipe the run continues with: its own, or at the larger ``budget`` (a finished run
+    extended); a RunError when there is nothing to continue."""
+    recipe, status = run.recipe(), run.status()
+    if status == "running":
+        raise RunError(f"{run.path} is still running; --resume continues a stopped or failed run")
+    if budget is None:
+        if status == "finished":
+            raise RunError(f"{run.path} has finished; --resume continues a stopped or failed run, or "
+                           f"extends a finished one with --set budget.{recipe.budget.unit}=N")
+        return recipe
+    unit, total = budget
+    if unit != recipe.budget.unit:
+        raise RunError(f"{run.path}: it counts {recipe.budget.unit.replace('_', ' ')}, not "
+                       f"{unit.replace('_', ' ')}; extend it with --set budget.{recipe.budget.unit}=N")
+    reached = max(run.progress(), recipe.budget.total if status == "finished" else 0)
+    if total <= reached:
+        raise RunError(f"{run.path}: budget.{unit}={total:,} is not past the {reached:,} the run "
+                       "reached; give a larger one")
+    return recipes.with_budget(recipe, total, str(run.path / "recipe.yaml"))
 
 
 def resume(run: RunDir, datasets_root: Path, command: str, progress: ProgressFn | None = None,
-           on_notice: Callable[[str], None] | None = None) -> EvalResult:
+           on_notice: Callable[[str], None] | None = None, budget: Budget | None = None) -> EvalResult:
     """Continue a stopped (killed) or failed run from its last usable resume point, in place;
-    ``on_notice`` hears when that is not the newest (damaged), and why."""
-    _check_resumable(run)
+    with ``budget`` (its unit and total), also a finished one, to that larger budget (its
+    recipe.yaml then says it, and meta.json's ``extended`` lists each extension). ``on_notice``
+    hears when the resume point is not the newest (damaged) or not at the run's last step, and
+    why."""
+    recipe = _check_resumable(run, budget)
     notice = run.check_resume_point()  # everything checked before anything is written
-    recipe, meta, seed = run.recipe(), run.meta(), run.seed()
+    meta, seed = run.meta(), run.seed()
     device = _prepare(recipe)
     task, demos = load_task_demos(recipe, datasets_root)
     run.lock()  # from here on this process writes the run, and no other
     trainer: Trainer | None = None
     try:
-        _check_resumable(run)  # what another process may have done before we held the lock
+        recipe = _check_resumable(run, budget)  # what another process may have done before we held the lock
         meta = run.meta()
+        point, reached = run.resume_point_step(), run.progress()
+        if point < reached:
+            notice = "; ".join(filter(None, [notice, (
+                f"the resume point is at {point:,} {recipe.budget.unit.replace('_', ' ')} of the "
+                f"{reached:,} the run reached: the rows after it are trained again")]))
         recorded = meta.get("precision")  # what the run trained with, whatever this device would pick
         precision = (recorded if recorded in ("fp32", "bf16")
                      else resolve_precision(recipe.precision, device, task))
@@ -162,9 +188,18 @@ def resume(run: RunDir, datasets_root: Path, command: str, progress: ProgressFn 
             run.log(notice)
             if on_notice is not None:
                 on_notice(notice)
+        changes: dict[str, object] = {}
+        if budget is not None:
+            old, unit = run.recipe().budget.total, recipe.budget.unit.replace("_", " ")
+            run.write_recipe(recipe)
+            run.log(f"extended from {old:,} to {recipe.budget.total:,} {unit}")
+            changes["extended"] = [*meta.get("extended", []), {
+                "from": old, "to": recipe.budget.total, "resume_point": point, "command": command,
+                "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}]
         run.update_meta(status="running", finished=None, host=socket.gethostname(), pid=os.getpid(),
                         resumed=[*meta.get("resumed", []), {"command": command,
-                                                            "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}])
+                                                            "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}],
+                        **changes)
     except BaseException:
         if trainer is not None:
             trainer.close()

@@ -1,0 +1,144 @@
+"""A finished run extended to a larger budget (issue 43): ``difo train --resume RUN --set
+budget.env_steps=N`` continues it in place from the resume point written at its end, and is
+refused, writing nothing, where the recipe depends on its budget; a sweep point at a larger
+budget extends the runs of the same point at a smaller one."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from conftest import ROOT, SMOKE
+from test_bad_inputs import assert_refused
+from test_faults import FIXED, comparable
+from typer.testing import CliRunner
+
+from difo_cli import recipes
+from difo_cli.cli import app
+from difo_cli.errors import RecipeError
+from difo_cli.runs import RunDir
+from difo_cli.workflows import training
+
+DATASETS = ROOT / "datasets"
+SINE = SMOKE / "sine-difo.yaml"
+
+
+def finished(tmp_path: Path, *overrides: str) -> RunDir:
+    recipe = recipes.load(SINE, [*FIXED, "checkpoint.at_fractions=[]", *overrides])
+    run, _ = training.train(recipe, 0, tmp_path / "runs", DATASETS, "pytest")
+    return run
+
+
+def extend(run: RunDir, *args: str) -> str:
+    done = CliRunner().invoke(app, ["train", "--resume", str(run.path), "--datasets", str(DATASETS), *args],
+                              env={"COLUMNS": "250"})
+    assert done.exit_code == 0, done.output
+    return " ".join(done.output.split())
+
+
+def test_a_finished_run_extended_goes_on_from_its_end(tmp_path: Path) -> None:
+    run = finished(tmp_path)  # 256 env steps; resume points every 100k: none but the last one
+    rows, evals = comparable(run.metrics()), (run.path / "eval.csv").read_text().splitlines()
+    assert json.loads((run.checkpoint_dir("resume") / "state.json").read_text())["step"] == 256
+    out = extend(run, "--set", "budget.env_steps=512")
+    assert "trained again" not in out
+    assert run.status() == "finished" and run.recipe().budget.env_steps == 512
+    steps = [r["env_steps"] for r in run.metrics()]
+    assert steps == list(range(64, 513, 64))
+    assert comparable(run.metrics())[:len(rows)] == rows  # what it had is kept as it was
+    assert [e["env_steps"] for e in run.evals()] == [128, 256, 384, 512]
+    assert (run.path / "eval.csv").read_text().splitlines()[:3] == evals
+    (entry,) = run.meta()["extended"]
+    assert (entry["from"], entry["to"], entry["resume_point"]) == (256, 512, 256)
+    assert json.loads((run.checkpoint_dir("resume") / "state.json").read_text())["step"] == 512
+
+
+def test_a_run_whose_last_resume_point_is_before_its_end_trains_the_rest_again(tmp_path: Path) -> None:
+    """A run finished before runs wrote a resume point at their end (its newest is 128 here):
+    extended from that one, the rows after it are replaced, and the output says so."""
+    run = finished(tmp_path, "checkpoint.every=128")
+    shutil.rmtree(run.checkpoint_dir("resume"))
+    run.checkpoint_dir("resume-previous").rename(run.checkpoint_dir("resume"))
+    out = extend(run, "--set", "budget.env_steps=384")
+    assert "the resume point is at 128 env steps of the 256 the run reached: the rows after it are " \
+           "trained again" in out
+    assert [r["env_steps"] for r in run.metrics()] == list(range(64, 385, 64))
+    assert run.meta()["extended"][0]["resume_point"] == 128
+
+
+@pytest.mark.parametrize(("overrides", "args", "culprit"), [
+    ((), ("--set", "budget.env_steps=256"), "budget.env_steps=256 is not past the 256 the run reached"),
+    ((), ("--set", "budget.batches=512"), "it counts env steps, not batches"),
+    ((), ("--set", "method.bce_weight=1"), "with --resume only one --set budget.env_steps=N"),
+    ((), (), "has finished; --resume continues a stopped or failed run, or extends a finished one with "
+             "--set budget.env_steps=N"),
+    (("checkpoint.at_fractions=[0.5]",), ("--set", "budget.env_steps=512"), "key 'checkpoint.at_fractions'"),
+])
+def test_an_extension_that_cannot_be_made_is_refused_and_writes_nothing(
+        tmp_path: Path, overrides: tuple[str, ...], args: tuple[str, ...], culprit: str) -> None:
+    run = finished(tmp_path, *overrides)
+    assert_refused(["train", "--resume", str(run.path), "--datasets", str(DATASETS), *args], culprit,
+                   (tmp_path,))
+
+
+def test_a_buffer_sized_to_the_budget_refuses_an_extension() -> None:
+    """BCO's agent buffer holds min(buffer_size, budget) rows, fixed when the run starts."""
+    capped = recipes.load(SMOKE / "sine-bco.yaml", ["checkpoint.at_fractions=[]", "method.buffer_size=10000"])
+    with pytest.raises(RecipeError, match=r"key method\.buffer_size"):
+        recipes.with_budget(capped, 2 * capped.budget.total, "run/recipe.yaml")
+    roomy = recipes.load(SMOKE / "sine-bco.yaml", ["checkpoint.at_fractions=[]", "method.buffer_size=64"])
+    total = 2 * roomy.budget.total
+    assert recipes.with_budget(roomy, total, "run/recipe.yaml").budget.total == total
+
+
+def spec_at(tmp_path: Path, *budgets: int) -> Path:
+    """A spec of the Sine smoke recipe at growing budgets: one name, one run per seed."""
+    entries = "".join(f"  - {{recipe: {SINE}, set: {{budget.env_steps: {b}}}}}\n" for b in budgets)
+    path = tmp_path / "spec.yaml"
+    path.write_text(f"format_version: 1\nname: growing\nrecipes:\n{entries}seeds: [0, 1]\n")
+    return path
+
+
+def test_a_sweep_point_at_a_larger_budget_extends_the_runs_of_the_point_before(tmp_path: Path) -> None:
+    """Planned from nothing, the larger point extends the run the smaller one trains, once it
+    has finished (a second job waits for the first); run again, everything is skipped; a point
+    added later at a larger budget extends the finished runs."""
+    import subprocess
+
+    from test_launch import difo
+
+    from difo_cli.sweeps import load_spec, plan
+
+    runs = tmp_path / "runs"
+    spec = spec_at(tmp_path, 256, 384)
+    extra = (*FIXED, "checkpoint.at_fractions=[]")
+    planned = plan(load_spec(spec), spec, runs, extra)
+    assert [(p.action, p.seed, p.after) for p in planned] == [
+        ("train", 0, None), ("train", 1, None), ("extend", 0, 0), ("extend", 1, 1)]
+    cmd = [*difo("sweep", str(spec), "--jobs", "2", "--runs", str(runs), "--datasets", str(DATASETS)),
+           *[a for o in extra for a in ("--set", o)]]
+    done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600,
+                          env={**__import__("os").environ, "COLUMNS": "250"})
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "4 runs: 4 to run (0 resumed, 2 extended)" in done.stdout
+    found = RunDir.find(runs)
+    assert len(found) == 2 and {r.seed() for r in found} == {0, 1}  # one run per seed, in place
+    for run in found:
+        assert run.status() == "finished" and run.recipe().budget.env_steps == 384
+        assert [r["env_steps"] for r in run.metrics()] == list(range(64, 385, 64))
+        assert [(e["from"], e["to"]) for e in run.meta()["extended"]] == [(256, 384)]
+    again = plan(load_spec(spec), spec, runs, extra)
+    assert [p.action for p in again] == ["skip"] * 4
+    later = spec_at(tmp_path, 256, 384, 512)
+    assert [(p.action, p.run) for p in plan(load_spec(later), later, runs, extra)][-2:] == [
+        ("extend", r.path) for r in sorted(found, key=lambda r: r.seed())]
+
+
+def test_a_point_of_the_same_name_must_grow_its_budget(tmp_path: Path) -> None:
+    from difo_cli.sweeps import grid_points, load_spec
+
+    spec = spec_at(tmp_path, 384, 256)
+    with pytest.raises(RecipeError, match="not past the 384 before it"):
+        grid_points(load_spec(spec), spec)
