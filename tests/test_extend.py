@@ -142,3 +142,36 @@ def test_a_point_of_the_same_name_must_grow_its_budget(tmp_path: Path) -> None:
     spec = spec_at(tmp_path, 384, 256)
     with pytest.raises(RecipeError, match="not past the 384 before it"):
         grid_points(load_spec(spec), spec)
+
+
+def test_sweep_status_says_where_each_run_stands_and_what_the_next_sweep_does(tmp_path: Path) -> None:
+    from difo_cli.sweeps import recent_rate
+
+    runs = tmp_path / "runs"
+    extra = [*FIXED, "checkpoint.at_fractions=[]"]
+    recipe = recipes.load(SINE, [*extra, "budget.env_steps=256"])
+    done, _ = training.train(recipe, 0, runs, DATASETS, "pytest")
+    stopped, _ = training.train(recipe, 2, runs, DATASETS, "pytest")
+    stopped.update_meta(status="stopped")
+    path = tmp_path / "spec.yaml"
+    path.write_text(f"format_version: 1\nname: growing\nrecipes:\n"
+                    f"  - {{recipe: {SINE}, set: {{budget.env_steps: 256}}}}\n"
+                    f"  - {{recipe: {SINE}, set: {{budget.env_steps: 384}}}}\nseeds: [0, 1, 2]\n")
+    before = sorted(p.stat().st_mtime_ns for p in runs.rglob("*") if p.is_file())
+    shown = CliRunner().invoke(app, ["sweep", str(path), "--status", "--runs", str(runs),
+                                     *[a for o in extra for a in ("--set", o)]], env={"COLUMNS": "250"})
+    assert shown.exit_code == 0, shown.output
+    lines = [" ".join(ln.replace("│", " ").split()) for ln in shown.output.splitlines()]
+    rate = recent_rate(done)
+    assert rate is not None and rate > 0
+    assert f"smoke-sine-difo 0 finished 256 of 256 {rate:,.0f} – skip (at or past its budget)" in lines
+    assert any(ln.startswith("smoke-sine-difo 1 pending 0 of 256 – ") and ln.endswith("train a new run")
+               for ln in lines)
+    assert any(ln.startswith("smoke-sine-difo 2 stopped 256 of 256")
+               and ln.endswith("resume from its resume point") for ln in lines)
+    assert any(ln.startswith("smoke-sine-difo 0 finished 256 of 384") and ln.endswith("extend to 384")
+               for ln in lines)
+    assert any(ln.startswith("smoke-sine-difo 1 pending 256 of 384") and "extend to 384 once line 2 has" in ln
+               for ln in lines)
+    assert "2 finished, 1 stopped, 3 pending of 6 points; 640 steps to go in 4 of them" in " ".join(lines)
+    assert sorted(p.stat().st_mtime_ns for p in runs.rglob("*") if p.is_file()) == before  # reads only

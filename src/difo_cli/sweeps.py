@@ -26,7 +26,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal, NamedTuple
+from typing import Annotated, Any, ClassVar, Literal, NamedTuple
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -82,7 +82,7 @@ class SweepPoint:
     recipe: Recipe
     seed: int
     overrides: tuple[str, ...]
-    action: Literal["train", "resume", "extend", "skip"]
+    action: Literal["train", "resume", "extend", "skip", "running"]
     run: Path | None = None
     after: int | None = None
     new_budget: bool = False  # the run goes on to this point's budget, not its recipe's
@@ -165,8 +165,11 @@ def _check_shared_names(points: list[GridPoint], spec_path: Path) -> None:
                               "larger budget")
 
 
-def plan(spec: SweepSpec, spec_path: Path, runs_root: Path, extra: tuple[str, ...] = ()) -> list[SweepPoint]:
-    """What the sweep does with each of its runs, from what the runs root holds now."""
+def plan(spec: SweepSpec, spec_path: Path, runs_root: Path, extra: tuple[str, ...] = (),
+         running_ok: bool = False) -> list[SweepPoint]:
+    """What the sweep does with each of its runs, from what the runs root holds now. A run that
+    is being trained is an error, unless ``running_ok`` (for ``--status``): then its point is
+    ``running``, and the points after it wait for it as for a run this sweep trains."""
     out: list[SweepPoint] = []
     chains: dict[tuple[str, int], _Chain] = {}
     for recipe, overrides, seeds in grid_points(spec, spec_path, extra):
@@ -174,7 +177,8 @@ def plan(spec: SweepSpec, spec_path: Path, runs_root: Path, extra: tuple[str, ..
         for seed in seeds:
             chain = chains.get((recipe.name, seed))
             if chain is None:
-                chain = chains[(recipe.name, seed)] = _Chain.of(existing.get(seed, []), recipe, seed)
+                chain = chains[(recipe.name, seed)] = _Chain.of(existing.get(seed, []), recipe, seed,
+                                                                running_ok)
             out.append(chain.next_point(recipe, seed, overrides, len(out)))
     return out
 
@@ -190,16 +194,21 @@ class _Chain:
     progress: int
     finished: bool
     index: int | None = None  # the point of the plan that trains, resumes or extends it last
+    running: bool = False
 
     @classmethod
-    def of(cls, runs: list[RunDir], recipe: Recipe, seed: int) -> _Chain:
+    def of(cls, runs: list[RunDir], recipe: Recipe, seed: int, running_ok: bool = False) -> _Chain:
+        running = [r for r in runs if r.status() == "running"]
+        if running and running_ok:
+            run = _same_recipe(running[-1], recipe)
+            return cls(run, run.recipe().budget.total, run.progress(), False, running=True)
         finished = [r for r in runs if r.status() == "finished"]
         resumable = [r for r in runs if r.status() in ("stopped", "failed") and r.has_resume_point()]
-        if finished:
+        if finished and not running:
             run = _same_recipe(finished[-1], recipe)
             total = run.recipe().budget.total
             return cls(run, total, total, True)
-        if any(r.status() == "running" for r in runs):
+        if running:
             raise RunError(f"{recipe.name} seed {seed} is running already; wait for it or stop it")
         if resumable:
             run = _same_recipe(resumable[-1], recipe)
@@ -218,6 +227,9 @@ class _Chain:
         path = None if self.run is None else self.run.path
         if self.past(total):
             return SweepPoint(recipe, seed, overrides, "skip", path)
+        if self.running and self.index is None:  # the first point the run being trained now serves
+            self.index = index
+            return SweepPoint(recipe, seed, overrides, "running", path)
         if self.index is not None:  # an earlier point of this sweep trains the run first
             point = SweepPoint(recipe, seed, overrides, "extend", after=self.index, new_budget=True)
         elif self.run is None:
@@ -301,3 +313,67 @@ def _runs_by_seed(folder: Path) -> dict[int, list[RunDir]]:
             run = RunDir(path)
             found.setdefault(run.seed(), []).append(run)
     return found
+
+
+@dataclass(frozen=True)
+class PointStatus:
+    """Where one run of a sweep stands (``difo sweep SPEC --status``)."""
+
+    STATES: ClassVar[tuple[str, ...]] = ("finished", "running", "stopped", "failed")
+
+    point: SweepPoint
+    state: Literal["finished", "running", "stopped", "failed", "pending"]
+    progress: int  # env steps (or batches) the run has reached
+    rate: float | None  # its recent env steps (batches) per second; None before two rows
+    eta_s: float | None  # to this point's budget at ``rate`` (or a sibling run's); None: unknown
+
+    @property
+    def remaining(self) -> int:
+        return 0 if self.point.action == "skip" else max(0, self.point.recipe.budget.total - self.progress)
+
+
+RECENT_ROWS = 10  # the rate of a run is measured over its last rows
+
+
+def recent_rate(run: RunDir) -> float | None:
+    """Steps per second over the run's last :data:`RECENT_ROWS` metrics rows (wall_s carries
+    over a resume, so a stop does not count), None before it has two."""
+    unit = run.unit()
+    rows = [r for r in run.metrics() if isinstance(r.get("wall_s"), int | float) and unit in r]
+    if len(rows) < 2:
+        return None
+    first, last = rows[-min(len(rows), RECENT_ROWS + 1)], rows[-1]
+    seconds = last["wall_s"] - first["wall_s"]
+    return (last[unit] - first[unit]) / seconds if seconds > 0 else None
+
+
+def status(points: list[SweepPoint], runs_root: Path) -> list[PointStatus]:
+    """Each point's state, progress, recent rate and time to its budget; a run not started yet
+    takes the rate of another seed of its recipe, else of a run of the same task and method."""
+    latest: dict[tuple[str, int], RunDir] = {}
+    for name in {pt.recipe.name for pt in points}:
+        for seed, runs in _runs_by_seed(runs_root / name).items():
+            latest[(name, seed)] = runs[-1]
+    rates: dict[Any, float] = {}
+    recipe_of = {pt.recipe.name: pt.recipe for pt in points}
+    for (name, _), found in sorted(latest.items()):
+        rate = recent_rate(found)
+        if rate is not None:
+            rates.setdefault(name, rate)
+            rates.setdefault((recipe_of[name].task, recipe_of[name].method.name), rate)
+    out = []
+    for pt in points:
+        run = RunDir(pt.run) if pt.run is not None else latest.get((pt.recipe.name, pt.seed))
+        progress = run.progress() if run is not None and pt.action != "train" else 0
+        if pt.after is not None:  # it starts where the point before it leaves the run
+            progress = points[pt.after].recipe.budget.total
+        state: Any = "pending"
+        if run is not None and (pt.action != "extend" or pt.after is None):
+            state = run.status() if run.status() in PointStatus.STATES else "pending"
+        rate = recent_rate(run) if run is not None and state != "pending" else None
+        known = rate if rate is not None else rates.get(pt.recipe.name,
+                                                        rates.get((pt.recipe.task, pt.recipe.method.name)))
+        remaining = 0 if pt.action == "skip" else max(0, pt.recipe.budget.total - progress)
+        out.append(PointStatus(pt, state, progress, rate,
+                               remaining / known if known else (0.0 if remaining == 0 else None)))
+    return out

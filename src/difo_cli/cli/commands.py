@@ -152,6 +152,10 @@ def sweep(
     set_: Annotated[list[str] | None, typer.Option(
         "--set", help="Override for every run: key.path=value (e.g. a smaller budget).")] = None,
     dry_run: Annotated[bool, typer.Option(help="Print the plan and stop.")] = False,
+    status: Annotated[bool, typer.Option(help=(
+        "Print where each run stands (finished, running, stopped, failed, pending; steps of its "
+        "budget, recent steps/s, ETA), the totals, and what the next sweep would do; writes nothing."
+    ))] = False,
     runs: RunsOpt = Path("runs"),
     datasets: DatasetsOpt = Path("datasets"),
 ) -> None:
@@ -160,9 +164,14 @@ def sweep(
     with user_errors():
         check_launcher(launcher, address)
         check_range("--jobs", jobs, 1, what="runs at once")
-        check_root("--runs", runs, write=not dry_run)
+        if status and dry_run:
+            raise DifoError("--status and --dry-run both only print; give one of them")
+        check_root("--runs", runs, write=not (dry_run or status))
         check_root("--datasets", datasets, write=False)
         where = training.Where(runs, datasets, command_line(ctx), launcher, address, jobs)
+        if status:
+            training.print_sweep_status(spec_path, set_ or [], where)
+            return
         training.run_sweep(spec_path, set_ or [], dry_run, where)
 
 

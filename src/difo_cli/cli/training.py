@@ -202,6 +202,53 @@ def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where) -> 
             _sweep(points, todo, where)
 
 
+def print_sweep_status(spec_path: Path, sets: list[str], where: Where) -> None:
+    """Where the sweep's runs stand, and what the next ``difo sweep`` of it would do; reads
+    the runs only (a sweep may be training them)."""
+    from difo_cli import launch
+    from difo_cli.sweeps import load_spec, plan, status
+
+    spec = load_spec(spec_path)
+    points = plan(spec, spec_path, where.runs, tuple(sets), running_ok=True)
+    rows = status(points, where.runs)
+    listing = table("run", "seed", "status", "progress", "steps/s", "ETA", "next sweep",
+                    wrap=("next sweep",), title=f"sweep {spec.name}")
+    for row in rows:
+        pt = row.point
+        listing.add_row(pt.recipe.name, str(pt.seed), row.state,
+                        f"{row.progress:,} of {pt.recipe.budget.total:,}",
+                        "–" if row.rate is None else f"{row.rate:,.0f}",
+                        _duration(row.eta_s) if row.remaining else "–", _next_action(pt))
+    print_table(listing)
+    states = ("finished", "running", "stopped", "failed", "pending")
+    counts = {s: sum(r.state == s for r in rows) for s in states}
+    todo = [r for r in rows if r.remaining]
+    known = [r.eta_s for r in todo if r.eta_s is not None]
+    jobs = where.jobs or launch.default_jobs(max(1, len(todo)))
+    hours = (f": ~{_duration(sum(known))} of runs at their measured rates, "
+             f"~{_duration(sum(known) / jobs)} at {jobs} at a time") if known else ""
+    console.print(", ".join(f"{n} {s}" for s, n in counts.items() if n) + f" of {len(rows)} points; "
+                  f"{sum(r.remaining for r in todo):,} steps to go in {len(todo)} of them" + hours
+                  + (f" ({len(todo) - len(known)} without a rate yet)" if len(known) < len(todo) else ""),
+                  highlight=False, soft_wrap=True)
+
+
+def _duration(seconds: float | None) -> str:
+    if seconds is None:
+        return "?"
+    minutes = round(seconds / 60)
+    return f"{minutes // 60} h {minutes % 60:02d} min" if minutes >= 60 else f"{minutes} min"
+
+
+def _next_action(pt: SweepPoint) -> str:
+    """What the next ``difo sweep`` of the spec does with this point."""
+    to = f" to {pt.recipe.budget.total:,}" if pt.budget is not None or pt.action == "extend" else ""
+    return {"skip": "skip (at or past its budget)", "running": "wait: a sweep is training it",
+            "train": "train a new run", "resume": f"resume{to} from its resume point",
+            "extend": f"extend{to}" + (f" once line {pt.after + 1} has finished" if pt.after is not None
+                                        else "")}[pt.action]
+
+
 def _print_plan(name: str, points: Sequence[SweepPoint], todo: Sequence[SweepPoint]) -> None:
     listing = table("run", "seed", "overrides", "action", wrap=("overrides",), title=f"sweep {name}")
     for pt in points:
