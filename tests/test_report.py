@@ -216,11 +216,11 @@ def test_runs_of_one_recipe_at_two_budgets_are_compared_each_at_its_own(tmp_path
     assert at_100k < at_200k  # each against the paper at its own budget (32% and 78%)
 
 
-def test_damaged_running_and_rerun_runs_are_listed_and_left_out(tmp_path: Path) -> None:
+def test_damaged_failed_and_rerun_runs_are_listed_and_left_out(tmp_path: Path) -> None:
     run = write_run(tmp_path, "pointmaze", "difo", 0, [0.2] * 10, demos=60)
     damaged = write_run(tmp_path, "pointmaze", "difo", 1, [0.9] * 10, demos=60)
     (damaged / "metrics.jsonl").write_text('{"env_steps": 2000}\nnot json\n')
-    write_run(tmp_path, "pointmaze", "difo", 2, [0.9] * 10, demos=60, status="running")
+    write_run(tmp_path, "pointmaze", "difo", 2, [0.9] * 10, demos=60, status="failed")
     evil = write_run(tmp_path, "pointmaze", "difo", 3, [0.9] * 10, demos=60)
     recipe = (evil / "recipe.yaml").read_text()
     (evil / "recipe.yaml").write_text(recipe.replace("task: pointmaze", "task: ../x"))
@@ -234,13 +234,54 @@ def test_damaged_running_and_rerun_runs_are_listed_and_left_out(tmp_path: Path) 
     assert (row["seeds"], float(row["ours_mean"])) == ("1", pytest.approx(0.2))
     page = (out / "pointmaze.md").read_text()
     assert f"damaged: {damaged / 'metrics.jsonl'}: damaged or not a difo file" in page
-    assert "| running: left out, still running |" in page
+    assert "| failed: left out, failed |" in page
     assert f"| finished: left out, seed 0 ran again: {run.name} counts |" in page
     index = (out / "index.md").read_text()  # a task that is not a name writes no page of its own
     assert "## Runs that could not be read" in index and "task '../x' is not a task name" in index
     assert sorted(p.name for p in out.iterdir()) == ["index.md", "pointmaze.md", "pointmaze.png",
                                                      "report.csv"]
     assert not (tmp_path / "x.md").exists()
+
+
+def _stop_at(run: Path, rows: int, status: str) -> None:
+    """The run as it was after ``rows`` of its rows, ``status`` (stopped, or still running)."""
+    lines = (run / "metrics.jsonl").read_text().splitlines(keepends=True)
+    (run / "metrics.jsonl").write_text("".join(lines[:rows]))
+    last = json.loads(lines[rows - 1])
+    (run / "eval.csv").write_text(f"{EVAL_HEADER}{last['env_steps']},1.0,0.0,0.5,100.0,1.0\n")
+    meta = json.loads((run / "meta.json").read_text())
+    (run / "meta.json").write_text(json.dumps({**meta, "status": status, "finished": None}))
+
+
+def test_stopped_and_running_runs_count_at_the_steps_they_reached(tmp_path: Path) -> None:
+    """Partial evidence counts: a row of a stopped (or running) run is compared at its reach and
+    says so; inverted (left out, as before), the rows vanish."""
+    alone = write_run(tmp_path / "a", "pointmaze", "difo", 0, [0.3] * 100, demos=60)  # 200k budget
+    _stop_at(alone, 64, "stopped")
+    write_run(tmp_path / "b", "pointmaze", "gaifo", 0, [0.2] * 100, demos=60)
+    _stop_at(write_run(tmp_path / "b", "pointmaze", "gaifo", 1, [0.4] * 100, demos=60), 50, "running")
+    out = tmp_path / "report"
+    assert invoke("report", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(out))[0] == 0
+    rows = report_rows(out)
+    stopped = rows["pointmaze", "difo (stopped at 128k of 200k)"]
+    assert (stopped["seeds"], stopped["reached"], stopped["verdict"]) == ("1", "128000", "below")
+    assert float(stopped["paper_mean"]) > 0.3  # the paper at 128k, not at the 200k budget
+    both = rows["pointmaze", "gaifo (s1 running at 100k of 200k)"]
+    assert (both["seeds"], both["reached"], float(both["ours_mean"])) == ("2", "100000", pytest.approx(0.3))
+    page = (out / "pointmaze.md").read_text()
+    assert "| stopped |" in page and "| running |" in page and "left out" not in page
+
+
+def test_an_extended_run_is_compared_at_the_budget_it_had_before_too(tmp_path: Path) -> None:
+    run = write_run(tmp_path, "pointmaze", "difo", 0, [0.1] * 50 + [0.9] * 50, demos=60)  # 100k, then 200k
+    meta = json.loads((run / "meta.json").read_text())
+    (run / "meta.json").write_text(json.dumps({**meta, "extended": [{"from": 100_000, "to": 200_000}]}))
+    out = tmp_path / "report"
+    assert invoke("report", str(tmp_path), "--out", str(out))[0] == 0
+    rows = report_rows(out)
+    assert {k[1]: (r["reached"], float(r["ours_mean"])) for k, r in rows.items()} == {
+        "difo @ 100k, before its extension": ("100000", pytest.approx(0.1)),
+        "difo": ("200000", pytest.approx(0.9))}
 
 
 def test_half_written_last_lines_are_skipped(tmp_path: Path) -> None:

@@ -5,9 +5,12 @@ A row is one recipe as it ran: the runs of a task in one folder that share a rec
 agree on every recipe key both record (except :data:`recipe_keys.IGNORED_KEYS`; one in
 :data:`ADDED_KEYS` that a run does not record counts at the value it keeps), so runs of one
 recipe at two budgets, or with another ``precision``, are two rows, each compared at its own
-budget, and so are the same recipe's runs kept in two folders (two experiments). Only finished
-runs count, one per seed (the latest); damaged, running, stopped or failed runs, and earlier
-runs of a seed, are listed with the reason instead. :data:`RULE` is the verdict's rule."""
+budget, and so are the same recipe's runs kept in two folders (two experiments). Finished runs
+count, and so do stopped and running ones, at the steps they reached (their row's label says
+so: partial evidence is evidence), one run per seed (a finished one, else the latest); a run
+extended to a larger budget is also compared at each budget it had before. Damaged and failed
+runs, and earlier runs of a seed, are listed with the reason instead. :data:`RULE` is the
+verdict's rule."""
 
 from __future__ import annotations
 
@@ -104,6 +107,7 @@ class Row:
     band: paper.Band | None
     outcome: Outcome
     note: str = ""
+    before_extension: bool = False  # the row of a budget its runs were extended from
 
     @property
     def percent(self) -> bool:
@@ -129,10 +133,8 @@ def read_entries(runs: list[RunFiles]) -> list[Entry]:
         except DifoError as err:
             entries.append(Entry(run, "damaged", str(err)))
             continue
-        left_out = {"running": "still running", "stopped": "stopped (its process is gone; "
-                    "`difo train --resume` continues it)", "failed": "failed"}.get(status, "")
-        if status != "finished" and not left_out:
-            left_out = f"status '{status}'"
+        left_out = "" if status in ("finished", "running", "stopped") else (
+            "failed" if status == "failed" else f"status '{status}'")
         entries.append(Entry(run, status, left_out))
     return entries
 
@@ -204,18 +206,55 @@ def _window(curve: Curve, match: paper.Match) -> np.ndarray:
     return keep
 
 
-def compare(group: Group, levels: Levels) -> Row | None:
-    """The group's row; None when none of its runs has a training-episode value yet."""
+def partial_label(runs: list[RunFiles]) -> str:
+    """What a row's label adds when some of its runs have not finished: ``stopped at 640k of
+    1M`` (one seed), or each such seed's state and reach."""
+    unfinished = [r for r in runs if r.status() != "finished"]
+    if not unfinished:
+        return ""
+    budget = runs[0].recipe_data().get("budget", {}).get(runs[0].unit())
+    of = f" of {steps_text(float(budget))}" if isinstance(budget, int | float) else ""
+    if len(runs) == 1:
+        return f"{unfinished[0].status()} at {steps_text(unfinished[0].progress())}{of}"
+    return ", ".join(f"s{r.meta().get('seed', '?')} {r.status()} at {steps_text(r.progress())}"
+                     for r in unfinished) + of
+
+
+def extended_from(runs: list[RunFiles]) -> list[int]:
+    """The budgets the runs had before they were extended (meta.json's ``extended``), that
+    every one of them reached: the row is compared at each of them too."""
+    budgets: set[int] = set()
+    for run in runs:
+        for step in run.meta().get("extended", []) or []:
+            if isinstance(step, dict) and isinstance(step.get("from"), int):
+                budgets.add(step["from"])
+    reach = min(r.progress() for r in runs)
+    return sorted(b for b in budgets if b <= reach)
+
+
+def compare(group: Group, levels: Levels, at: int | None = None) -> Row | None:
+    """The group's row (at the budget ``at`` it was extended from, when given); None when none
+    of its runs has a training-episode value yet (by then)."""
     try:
         (curve,) = collect_curves(group.runs, levels=levels)
     except RunError:
         return None
-    curve = dataclasses.replace(curve, label=group.label)
+    label = group.label
+    if at is not None:
+        shown = curve.steps <= at
+        if not shown.any():
+            return None
+        curve = dataclasses.replace(curve, steps=curve.steps[shown], values=curve.values[:, shown])
+        label += f" @ {steps_text(at)}, before its extension"
+    elif (partial := partial_label(group.runs)):
+        label += f" ({partial})"
+    curve = dataclasses.replace(curve, label=label)
     match = paper_of(curve)
     keep = _window(curve, match)
     reached, window = float(curve.steps[-1]), curve.steps[keep]
     ours = curve.values[:, keep].mean(axis=1)
-    row = Row(group.task, curve, group.runs, reached, window, ours, match, None, "no paper curve", match.note)
+    row = Row(group.task, curve, group.runs, reached, window, ours, match, None, "no paper curve", match.note,
+              before_extension=at is not None)
     found = match.curve
     if found is None:
         return row

@@ -33,6 +33,7 @@ from difo_cli.analysis.comparison import (
     Entry,
     Row,
     compare,
+    extended_from,
     group_runs,
     read_entries,
     recipe_files,
@@ -264,10 +265,12 @@ def build_report(paths: list[Path], out: Path, command: str) -> tuple[dict[str, 
         files_of[group.task] += [f for f in files if f not in files_of[group.task]]
         row = compare(group, levels)
         if row is None:
-            left += [Entry(r, "finished", "no training-episode value yet") for r in group.runs]
+            left += [Entry(r, r.status(), "no training-episode value yet") for r in group.runs]
         else:
+            rows_of[group.task] += [r for b in extended_from(group.runs)
+                                    if (r := compare(group, levels, at=b)) is not None]
             rows_of[group.task].append(row)
-            listed[group.task] += [(Entry(r, "finished"), group.label) for r in group.runs]
+            listed[group.task] += [(Entry(r, r.status()), row.curve.label) for r in group.runs]
     unread = []
     for entry in left:
         try:
@@ -284,8 +287,8 @@ def build_report(paths: list[Path], out: Path, command: str) -> tuple[dict[str, 
     out_files = {}
     for task in tasks:
         rows = rows_of.get(task, [])
-        if rows:
-            fig = learning_curves_figure([r.curve for r in rows], paper=True)
+        if rows:  # a row at a budget a run was extended from draws no curve of its own
+            fig = learning_curves_figure([r.curve for r in rows if not r.before_extension], paper=True)
             out_files[f"{task}.png"] = figure_bytes(fig, "png")
             plt.close(fig)
         out_files[f"{task}.md"] = _page(task, rows, listed[task], files_of[task], out, command).encode()
