@@ -26,7 +26,14 @@ import numpy as np
 import torch
 
 from difo_cli import __version__, recipes
-from difo_cli.analysis.rundata import EVAL_COLUMNS, PROGRESS_COLUMNS, RunFiles, find_runs, read_json
+from difo_cli.analysis.rundata import (
+    EVAL_COLUMNS,
+    PROGRESS_COLUMNS,
+    RunFiles,
+    complete_lines,
+    find_runs,
+    read_json,
+)
 from difo_cli.analysis.rundata import damaged as _damaged
 from difo_cli.errors import RunError, WriteError, clip
 from difo_cli.files import (
@@ -70,6 +77,30 @@ def load_tensors(path: Path, map_location: str = "cpu") -> Any:
     except Exception as err:  # torch raises UnpicklingError, RuntimeError, EOFError, OSError ... here
         raise _damaged(path, f"not a plain tensor checkpoint: {type(err).__name__}: "
                              f"{str(err).splitlines()[0] if str(err) else ''}") from None
+
+
+# What a run's copy of record keeps: its plain files, never checkpoints, buffers or events.
+RESULT_FILES = ("recipe.yaml", "meta.json", "metrics.jsonl", "eval.csv", "log.txt")
+
+
+def copy_results(run: RunFiles, to: Path) -> Path:
+    """The run's :data:`RESULT_FILES` copied to ``<to>/<task>/<recipe name>/<run>/``, replacing
+    an earlier copy of the same run whole (one directory swap). A run still training is copied
+    as far as its whole lines go."""
+    recipe = run.recipe_data()
+    target = to / str(recipe.get("task")) / str(recipe.get("name")) / run.path.name
+
+    def write(tmp: Path) -> None:
+        tmp.mkdir(parents=True)
+        for name in RESULT_FILES:
+            source = run.path / name
+            if source.is_file():
+                data = complete_lines(source) if name in ("metrics.jsonl", "eval.csv", "log.txt") else (
+                    source.read_bytes())
+                write_file(tmp / name, data)
+
+    atomic_dir(target, write)
+    return target
 
 
 def resolve_device(device: str) -> str:

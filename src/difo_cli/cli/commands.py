@@ -297,6 +297,21 @@ def report(
         results.report_runs(runs_or_globs, out, command_line(ctx))
 
 
+@app.command(name="copy-results")
+def copy_results(
+    runs_or_globs: Annotated[list[str], typer.Argument(
+        metavar="RUNS...", help="Run directories, folders of runs, or glob patterns.")],
+    to: Annotated[Path, typer.Option(help="Where the copies of record go: <to>/<task>/<recipe>/<run>/.")
+                  ] = Path("docs/results"),
+) -> None:
+    """Copy runs' small files (recipe.yaml, meta.json, metrics.jsonl, eval.csv, log.txt; never
+    checkpoints or buffers) to docs/results/<task>/<recipe>/<run>/, replacing an earlier copy of
+    the same run, finished or not: what is committed outlives the machine."""
+    with user_errors():
+        check_root("--to", to)
+        results.copy_run_results(runs_or_globs, to)
+
+
 @app.command(name="plot-reward")
 def plot_reward(
     run_dirs: Annotated[list[Path], typer.Argument(help="Runs on a 1-D task (DIFO, GAIfO, ...).")],

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from difo_cli.analysis.rundata import find_runs
 from difo_cli.analysis.text import success_or_return
 from difo_cli.cli.render import console, print_problem, print_results, print_table, table
 from difo_cli.errors import DifoError
@@ -129,6 +130,30 @@ def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label
         console.print(f"{c.panel} / {c.label}: " + (f"the paper's curve from {match.curve.source}"
                       if match.curve else match.note), highlight=False, soft_wrap=True)
     console.print(f"{len(runs)} runs, panels: {', '.join(titles)} → {out}.png, .pdf, .md, .csv")
+
+
+def copy_run_results(patterns: list[str], to: Path) -> None:
+    """Copy the small files of every run the patterns name under ``to`` (``docs/results``), each
+    run's copy replacing its earlier one; checked whole before the first is copied."""
+    from difo_cli.analysis.comparison import TASK_NAME
+    from difo_cli.runs import RESULT_FILES, copy_results
+
+    found = list({run.path.resolve(): run for p in _paths(patterns) for run in find_runs(p)}.values())
+    for run in found:
+        recipe = run.recipe_data()
+        for key in ("task", "name"):
+            if not (isinstance(recipe.get(key), str) and TASK_NAME.fullmatch(recipe[key])):
+                raise DifoError(f"{run.path / 'recipe.yaml'}: '{key}' is not a name a folder can take; "
+                                "restore the run's recipe")
+        if run.path.resolve().is_relative_to(to.resolve()):
+            raise DifoError(f"{run.path}: is under --to {to} already; give the runs where they trained")
+        run.meta()
+    listing = table("run", "status", "progress", "copied to")
+    for run in found:
+        target = copy_results(run, to)
+        listing.add_row(run.path.name, run.status(), f"{run.progress():,}", str(target))
+    print_table(listing)
+    console.print(f"{len(found)} runs: {', '.join(RESULT_FILES)} (no checkpoints) → {to}", highlight=False)
 
 
 def report_runs(patterns: list[str], out: Path, command: str) -> None:

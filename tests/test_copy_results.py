@@ -1,0 +1,35 @@
+"""``difo copy-results``: a run's small files kept where they are committed, finished or not,
+replacing an earlier copy of the same run; never its checkpoints."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from conftest import ROOT, SMOKE
+from test_bad_inputs import assert_refused
+from test_faults import FIXED
+from typer.testing import CliRunner
+
+from difo_cli import recipes
+from difo_cli.cli import app
+from difo_cli.runs import RESULT_FILES
+from difo_cli.workflows import training
+
+
+def test_copies_of_record_hold_the_small_files_and_replace_the_earlier_copy(tmp_path: Path) -> None:
+    run, _ = training.train(recipes.load(SMOKE / "sine-difo.yaml", FIXED), 0, tmp_path / "runs",
+                            ROOT / "datasets", "pytest")
+    to = tmp_path / "results"
+    done = CliRunner().invoke(app, ["copy-results", str(tmp_path / "runs"), "--to", str(to)])
+    assert done.exit_code == 0, done.output
+    copy = to / "sine" / "smoke-sine-difo" / run.path.name
+    assert sorted(p.name for p in copy.iterdir()) == sorted(RESULT_FILES)  # no checkpoints, no tb
+    assert all((copy / n).read_bytes() == (run.path / n).read_bytes() for n in RESULT_FILES)
+    with (run.path / "metrics.jsonl").open("a") as f:  # a row the run is still writing
+        f.write('{"env_steps": 320, "train/return_m')
+    (copy / "stale.txt").write_text("from an earlier copy")
+    again = CliRunner().invoke(app, ["copy-results", str(run.path), "--to", str(to)])
+    assert again.exit_code == 0, again.output
+    assert not (copy / "stale.txt").exists()  # the copy is replaced whole
+    assert (copy / "metrics.jsonl").read_text().endswith("}\n")  # whole lines only
+    assert_refused(["copy-results", str(copy), "--to", str(to)], "is under --to", (tmp_path,))
