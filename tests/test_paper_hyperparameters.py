@@ -31,7 +31,8 @@ from difo_cli.analysis.paper import departures
 from difo_cli.envs.registry import TaskSpec, get_task
 
 PAPER: dict[str, Any] = yaml.safe_load(Path(__file__).with_name("paper_hyperparameters.yaml").read_text())
-DEPARTURES = departures()
+DEPARTURES = [d for d in departures() if "paper" in d]  # from the paper's tables
+AUTHORS = [d for d in departures() if "authors" in d]  # from the authors' code, where the paper is silent
 SHIPPED = sorted(
     p.relative_to(ROOT).as_posix()
     for p in [*ROOT.glob("recipes/*.yaml"), *ROOT.glob("recipes/*/*.yaml")]
@@ -270,6 +271,22 @@ def test_declared_departure_is_true(entry: dict[str, Any]) -> None:
         assert same(c.actual, entry["recipe"]), (
             f"{c.recipe}: {c.key}: the departure declares recipe {entry['recipe']!r}, the recipe has "
             f"{show(c.actual)} (paper {c.paper!r})")
+
+
+@pytest.mark.parametrize("entry", AUTHORS, ids=lambda d: f"{d['key']}@authors")
+def test_declared_departure_from_the_authors_is_true(entry: dict[str, Any]) -> None:
+    """Each recipe it names holds the declared value, not the authors': switching a recipe to
+    theirs fails here until the entry no longer names it."""
+    assert entry.get("reason") and entry["authors"] != entry["recipe"], entry["key"]
+    for pattern in entry["recipes"]:
+        assert matched([pattern]), f"{entry['key']}: {pattern} matches no shipped recipe"
+    for path in matched(entry["recipes"]):
+        node: Any = recipes.load(ROOT / path).model_dump(mode="json")
+        for part in entry["key"].split("."):
+            node = node[part]
+        assert same(node, entry["recipe"]), (
+            f"{path}: {entry['key']} is {node!r}, not the declared {entry['recipe']!r} (the authors' "
+            f"{entry['authors']!r}); update the entry in src/difo_cli/analysis/paper/departures.yaml")
 
 
 @pytest.mark.parametrize("entry", PAPER["resolved"], ids=lambda d: f"{d['key']}@{d['recipes'][0]}")

@@ -39,11 +39,24 @@ def spec() -> dict[str, Any]:
 
 
 def departures() -> list[dict[str, Any]]:
-    """The shipped recipes' declared departures from the paper's settings (``paper/departures.yaml``:
-    ``recipes`` globs, ``key``, ``paper``, ``recipe``, ``reason``), the one list that
+    """The shipped recipes' declared departures (``paper/departures.yaml``: ``recipes`` globs,
+    ``{a,b}`` alternatives expanded, ``key``, ``recipe``, ``reason``, and ``paper``, the paper's
+    value, or ``authors``, the authors' code's where the paper does not say), the one list that
     ``tests/test_paper_hyperparameters.py`` holds true against the recipes."""
-    found: list[dict[str, Any]] = yaml.safe_load(_data(DEPARTURES))["departures"]
-    return found
+    loaded = yaml.safe_load(_data(DEPARTURES))
+    found: list[dict[str, Any]] = [*loaded["departures"], *loaded["authors"]]
+    return [{**entry, "recipes": [g for pattern in entry["recipes"] for g in _alternatives(pattern)]}
+            for entry in found]
+
+
+def _alternatives(pattern: str) -> list[str]:
+    """``recipes/{a,b}/x.yaml`` → ``recipes/a/x.yaml``, ``recipes/b/x.yaml`` (no nesting)."""
+    start = pattern.find("{")
+    if start < 0:
+        return [pattern]
+    end = pattern.index("}", start)
+    return [g for choice in pattern[start + 1:end].split(",")
+            for g in _alternatives(pattern[:start] + choice + pattern[end + 1:])]
 
 
 @dataclass(frozen=True)

@@ -137,8 +137,10 @@ def _departures(rows: list[Row]) -> list[list[str]]:
                   if any(_glob(f, pattern) for f in names for pattern in entry["recipes"])
                   and any(_holds(run.recipe_data(), entry["key"], entry["recipe"]) for run in row.runs)]
         if labels:
-            found.append([f"`{entry['key']}`", f"`{entry['paper']}`", f"`{entry['recipe']}`",
-                          ", ".join(labels), entry["reason"]])
+            theirs = (f"`{entry['paper']}`" if "paper" in entry
+                      else f"silent (authors' code: `{entry['authors']}`)")
+            found.append([f"`{entry['key']}`", theirs, f"`{entry['recipe']}`", ", ".join(labels),
+                          entry["reason"]])
     return found
 
 

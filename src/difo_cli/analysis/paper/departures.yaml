@@ -187,3 +187,42 @@ departures:
       (issue 15's runs); offline on CloseDrawer 1e-3 separates demo from random frames at round 2
       (docs/benchmarks.md, issue 29). CloseDrawer's recipe takes the same value (not a column of
       the paper's table)
+
+# Where the paper does not say and difo departs from the authors' code (official notes §6), with
+# the authors' value. `recipes` may write `{a,b}` for alternatives; every recipe they match must
+# hold `recipe` at `key` (tests/test_paper_hyperparameters.py). Issue 43 measures each against
+# the authors' (recipes/sweeps/issue43-campaign.yaml, its A/B rows; docs/benchmarks.md).
+authors:
+  - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing}.yaml",
+              "recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing}/difo.yaml",
+              "recipes/antmaze/difo-{25,50,100,200}.yaml"]
+    key: method.paired_noise
+    authors: false
+    recipe: true
+    reason: >-
+      difo draws one (t, ε) per transition for both labels, so that the logit L_A − L_E is the
+      difference of the two labels' losses on the same noisy input (less noise in the reward);
+      the authors draw them independently per label (two _diffusion_loss calls, each with its own
+      randn and time draw; notes §6 item 1). CloseDrawer takes theirs (issue 29: from below the
+      band to inside it); on Kitchen theirs alone left DIFO at 0% to 300k (issue 43, filing)
+  - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}.yaml",
+              "recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/{difo,difo-uncond,gaifo,waifo,airlfo}.yaml",
+              "recipes/antmaze/difo-{25,50,100,200}.yaml"]
+    key: method.state_normalizer
+    authors: authors-minmax
+    recipe: expert-range
+    reason: >-
+      difo maps vector states into the networks by the expert demos' range, fixed before
+      training; the authors' MinMaxNorm starts at [0, 1] and widens with every discriminator batch
+      of expert and agent states, early random-policy outliers included (notes §1.3, §6 item 5),
+      so its map moves while the discriminator learns
+  - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing,drawer}.yaml",
+              "recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing,drawer}/difo.yaml",
+              "recipes/antmaze/difo-{25,50,100,200}.yaml"]
+    key: method.mse_weight
+    authors: 0.5
+    recipe: 1.0
+    reason: >-
+      difo averages L_MSE over the expert rows at the paper's λ_MSE = 1; the authors average it
+      over all rows with the agent rows zeroed (notes §6 item 3), which is λ_MSE = 0.5 over the
+      expert rows of their equal halves
