@@ -145,7 +145,7 @@ def test_a_point_of_the_same_name_must_grow_its_budget(tmp_path: Path) -> None:
 
 
 def test_sweep_status_says_where_each_run_stands_and_what_the_next_sweep_does(tmp_path: Path) -> None:
-    from difo_cli.sweeps import recent_rate
+    from difo_cli.sweeps import load_spec, plan, recent_rate, status
 
     runs = tmp_path / "runs"
     extra = [*FIXED, "checkpoint.at_fractions=[]"]
@@ -158,20 +158,20 @@ def test_sweep_status_says_where_each_run_stands_and_what_the_next_sweep_does(tm
                     f"  - {{recipe: {SINE}, set: {{budget.env_steps: 256}}}}\n"
                     f"  - {{recipe: {SINE}, set: {{budget.env_steps: 384}}}}\nseeds: [0, 1, 2]\n")
     before = sorted(p.stat().st_mtime_ns for p in runs.rglob("*") if p.is_file())
-    shown = CliRunner().invoke(app, ["sweep", str(path), "--status", "--runs", str(runs),
-                                     *[a for o in extra for a in ("--set", o)]], env={"COLUMNS": "250"})
-    assert shown.exit_code == 0, shown.output
-    lines = [" ".join(ln.replace("│", " ").split()) for ln in shown.output.splitlines()]
+    rows = status(plan(load_spec(path), path, runs, tuple(extra), running_ok=True), runs)
     rate = recent_rate(done)
     assert rate is not None and rate > 0
-    assert f"smoke-sine-difo 0 finished 256 of 256 {rate:,.0f} – skip (at or past its budget)" in lines
-    assert any(ln.startswith("smoke-sine-difo 1 pending 0 of 256 – ") and ln.endswith("train a new run")
-               for ln in lines)
-    assert any(ln.startswith("smoke-sine-difo 2 stopped 256 of 256")
-               and ln.endswith("resume from its resume point") for ln in lines)
-    assert any(ln.startswith("smoke-sine-difo 0 finished 256 of 384") and ln.endswith("extend to 384")
-               for ln in lines)
-    assert any(ln.startswith("smoke-sine-difo 1 pending 256 of 384") and "extend to 384 once line 2 has" in ln
-               for ln in lines)
-    assert "2 finished, 1 stopped, 3 pending of 6 points; 640 steps to go in 4 of them" in " ".join(lines)
+    assert [(r.point.seed, r.point.recipe.budget.total, r.state, r.progress, r.point.action, r.remaining)
+            for r in rows] == [
+        (0, 256, "finished", 256, "skip", 0), (1, 256, "pending", 0, "train", 256),
+        (2, 256, "stopped", 256, "resume", 0), (0, 384, "finished", 256, "extend", 128),
+        (1, 384, "pending", 256, "extend", 128), (2, 384, "pending", 256, "extend", 128)]
+    assert rows[0].rate == rate and rows[3].eta_s == pytest.approx(128 / rate)
+    assert rows[1].eta_s == pytest.approx(256 / rate)  # a run not started yet: at its sibling seed 0's rate
+    assert (rows[4].point.after, rows[5].point.after) == (1, 2)  # once lines 2 and 3 have run
+    shown = CliRunner().invoke(app, ["sweep", str(path), "--status", "--runs", str(runs),
+                                     *[a for o in extra for a in ("--set", o)]])
+    assert shown.exit_code == 0, shown.output
+    assert "2 finished, 1 stopped, 3 pending of 6 points; 640 steps to go in 4 of them" in " ".join(
+        shown.output.split())
     assert sorted(p.stat().st_mtime_ns for p in runs.rglob("*") if p.is_file()) == before  # reads only

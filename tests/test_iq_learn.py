@@ -291,7 +291,7 @@ def test_a_stopped_run_resumes_exactly(datasets_root: Path, tmp_path: Path,
     training.resume(run, datasets_root, "pytest")
     training.resume(twin, datasets_root, "pytest")
 
-    assert len(saved) == 1 and len(restored) == 2
+    assert len(saved) == 3 and len(restored) == 2  # the point at 256, then each resumed run's at 512
     for again in restored:  # every part of the resume point comes back exactly
         assert same(again.tensors, saved[0].tensors) and same(again.arrays, saved[0].arrays)
         assert again.state == saved[0].state

@@ -287,6 +287,8 @@ def test_resume_restores_the_ot_state_exactly_and_repeats(datasets_root: Path, t
     run twice from it writes the same rows, and keeps the rows before it."""
     recipe = recipes.load(SMOKE / "sine-ot.yaml", ["checkpoint.every=64", "precision=fp32"])
     run, _ = training.train(recipe, 0, tmp_path / "runs", datasets_root, "pytest")
+    shutil.rmtree(run.checkpoint_dir("resume"))  # the one at its end (256): take the one before it
+    run.checkpoint_dir("resume-previous").rename(run.checkpoint_dir("resume"))
     _, arrays, state = run.load_resume_point()
     step = int(state["step"])
     assert 0 < step < 256 and "ot/rewarded" in arrays
