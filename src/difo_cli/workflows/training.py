@@ -20,6 +20,7 @@ from difo_cli.recipes import Recipe
 from difo_cli.rl.evaluation import EvalResult
 from difo_cli.runs import RunDir, resolve_device, seed_everything
 from difo_cli.stopping import RunStopped
+from difo_cli.versions import git_revision
 from difo_cli.workflows.inputs import load_task_demos
 
 Budget = tuple[str, int]  # ("env_steps" or "batches", the total)
@@ -188,18 +189,17 @@ def resume(run: RunDir, datasets_root: Path, command: str, progress: ProgressFn 
             run.log(notice)
             if on_notice is not None:
                 on_notice(notice)
+        now = time.strftime("%Y-%m-%dT%H:%M:%S%z")
         changes: dict[str, object] = {}
         if budget is not None:
             old, unit = run.recipe().budget.total, recipe.budget.unit.replace("_", " ")
             run.write_recipe(recipe)
             run.log(f"extended from {old:,} to {recipe.budget.total:,} {unit}")
             changes["extended"] = [*meta.get("extended", []), {
-                "from": old, "to": recipe.budget.total, "resume_point": point, "command": command,
-                "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}]
+                "from": old, "to": recipe.budget.total, "resume_point": point, "command": command, "at": now}]
+        resumed = {"command": command, "git_revision": git_revision(), "at": now}
         run.update_meta(status="running", finished=None, host=socket.gethostname(), pid=os.getpid(),
-                        resumed=[*meta.get("resumed", []), {"command": command,
-                                                            "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}],
-                        **changes)
+                        resumed=[*meta.get("resumed", []), resumed], **changes)
     except BaseException:
         if trainer is not None:
             trainer.close()
