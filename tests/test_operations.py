@@ -167,7 +167,7 @@ def test_plot_reads_training_episodes_by_default_and_eval_csv_when_asked(tmp_pat
     assert (bc["curve"], bc["source"]) == ("smoke-sine-bc", "eval-fallback")
     assert float(bc["final_mean"]) == pytest.approx(0.75)
     assert "| final | best (oracle: max over time) |" in markdown
-    assert ("| smoke-sine-difo | 2 | success | training episodes | **40.0% ± 10.0%** | 55.0% ± 5.0% |"
+    assert ("| smoke-sine-difo | 2 | success | training episodes | **40.0% ± 14.1%** | 55.0% ± 7.1% |"
             in markdown)
     assert "| smoke-sine-bc | 1 | success | eval.csv: no training episodes |" in markdown
     assert "smoke-sine-bc has no training episodes" in " ".join(output.split())
@@ -177,7 +177,7 @@ def test_plot_reads_training_episodes_by_default_and_eval_csv_when_asked(tmp_pat
     assert (difo["source"], bc["source"]) == ("eval", "eval")
     assert float(difo["final_mean"]) == pytest.approx((0.7 + 1.0) / 2)  # last eval.csv rows
     assert float(difo["oracle_best_mean"]) == pytest.approx((0.9 + 1.0) / 2)
-    assert "| smoke-sine-difo | 2 | success | eval.csv | **85.0% ± 15.0%** | 95.0% ± 5.0% |" in markdown
+    assert "| smoke-sine-difo | 2 | success | eval.csv | **85.0% ± 21.2%** | 95.0% ± 7.1% |" in markdown
 
 
 def test_plot_without_training_episodes_yet_names_the_fix(tmp_path: Path) -> None:

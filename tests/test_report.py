@@ -80,6 +80,8 @@ def test_a_report_from_the_committed_runs(tmp_path: Path) -> None:
     difo = rows["antmaze", "difo"]
     assert (difo["seeds"], difo["reached"], difo["paper"]) == ("2", "300032", "Fig. 3, AntMaze")
     assert difo["verdict"] == "below" and float(difo["ours_mean"]) == 0
+    # before the paper's own take-off (626k) and on two seeds: a "below" that cannot tell
+    assert difo["qualifiers"] == "before the paper's take-off; n < 3 seeds"
     assert 0.005 < float(difo["paper_mean"]) < 0.02  # the paper's 1.3% at 300k
     bc = rows["door", "bc"]  # BC counts batches; the paper's BC is a flat line
     assert (bc["unit"], bc["verdict"], float(bc["paper_mean"])) == ("batches", "below", pytest.approx(0.956))
@@ -88,7 +90,9 @@ def test_a_report_from_the_committed_runs(tmp_path: Path) -> None:
     assert {r["verdict"] for (task, _), r in rows.items() if task == "pointmaze-umaze"} == {"no paper curve"}
     page = (out / "antmaze.md").read_text()
     for expected in ("![antmaze: our training curves and the paper's](antmaze.png)",
-                     "| difo | 2 (s0, s1) | 300k | 0.0% ± 0.0% (k = 14, 274k–300k) |",
+                     "| difo | 2 (s0, s1) | 300k | 0.0% ± 0.0% [0.0%, 0.0%] (k = 14, 274k–300k) |",
+                     "**below** (before the paper's take-off; n < 3 seeds) |",
+                     "**When a verdict cannot tell.**",
                      "**How the verdict is computed.**", "| random | 0.0% |",
                      "| expert (the paper's line) | 100.0% |",
                      "`task.horizon` | `70` | `700` |", "984d7b653a3e", "AVX512", "fp32", "1 h 57 min",
@@ -251,6 +255,40 @@ def _stop_at(run: Path, rows: int, status: str) -> None:
     (run / "eval.csv").write_text(f"{EVAL_HEADER}{last['env_steps']},1.0,0.0,0.5,100.0,1.0\n")
     meta = json.loads((run / "meta.json").read_text())
     (run / "meta.json").write_text(json.dumps({**meta, "status": status, "finished": None}))
+
+
+@pytest.mark.parametrize(("random", "seeds", "expected"), [
+    (None, 3, "random level not measured"),
+    (0.0, 3, ""),  # PointMaze at 200k: the paper's band (75-80%) is well clear of 0
+    (0.76, 3, "band holds random; before the paper's take-off"),  # a random level inside that band
+    (0.0, 2, "n < 3 seeds"),
+])
+def test_a_verdict_says_when_it_cannot_tell(tmp_path: Path, random: float | None, seeds: int,
+                                           expected: str) -> None:
+    for seed in range(seeds):
+        write_run(tmp_path, "pointmaze", "difo", seed, [0.77 + 0.01 * seed] * 100, demos=60)
+    if random is not None:
+        (tmp_path / "levels.yaml").write_text(f"random: {random}\n")
+    out = tmp_path / "report"
+    assert invoke("report", str(tmp_path), "--out", str(out))[0] == 0
+    (row,) = report_rows(out).values()
+    assert row["verdict"] == "inside" and row["qualifiers"] == expected
+    values = [0.77 + 0.01 * s for s in range(seeds)]
+    assert float(row["ours_std"]) == pytest.approx(np.std(values, ddof=1))  # the sample std
+    low, high = float(row["ours_low"]), float(row["ours_high"])
+    assert min(values) <= low < float(row["ours_mean"]) < high <= max(values)
+
+
+def test_before_the_papers_take_off_is_said_for_every_method(tmp_path: Path) -> None:
+    """At 300k the paper's AntMaze DIFO is still at the random level: GAIfO's verdict there
+    says so too, and its own band holding random is said apart from it."""
+    for seed in range(3):
+        write_run(tmp_path, "antmaze", "gaifo", seed, [0.0] * 150, every=2000, demos=200)
+    (tmp_path / "levels.yaml").write_text("random: 0.0\n")
+    out = tmp_path / "report"
+    assert invoke("report", str(tmp_path), "--out", str(out))[0] == 0
+    (row,) = report_rows(out).values()
+    assert "before the paper's take-off" in row["qualifiers"].split("; ")
 
 
 def test_stopped_and_running_runs_count_at_the_steps_they_reached(tmp_path: Path) -> None:
@@ -423,3 +461,20 @@ def test_the_keys_older_runs_lack_are_listed_at_the_schemas_defaults() -> None:
             lacking.setdefault(key, set()).add(resolved[key])
     assert lacking, "no committed run predates a key: nothing here is checked"
     assert {k: {json.dumps(v, sort_keys=True)} for k, v in ADDED_KEYS.items() if k in lacking} == lacking
+
+
+def test_the_aggregate_statistics_are_rliables() -> None:
+    """IQM and the probability of improvement as rliable 1.2.0 computes them (its
+    metrics.aggregate_iqm and metrics.probability_of_improvement on these scores, run with pandas
+    2.3.3, under which it imports); swapped arguments give the complement."""
+    from difo_cli.analysis import stats
+
+    rng = np.random.default_rng(1)
+    a, b = rng.uniform(0, 1, (5, 3)), rng.uniform(0, 1, (5, 3))  # runs × tasks, rliable's layout
+    x, y = [a[:, j] for j in range(3)], [b[:, j] for j in range(3)]
+    assert stats.iqm(x) == pytest.approx(0.5128432435052356, abs=1e-12)
+    assert stats.probability_of_improvement(x, y) == pytest.approx(0.5333333333333333, abs=1e-12)
+    assert stats.probability_of_improvement(y, x) == pytest.approx(1 - 0.5333333333333333, abs=1e-12)
+    low, high = stats.iqm_interval(x)
+    assert low < stats.iqm(x) < high
+    assert stats.seed_std([1.0, 3.0]) == pytest.approx(np.sqrt(2)) and stats.mean_interval([1.0]) is None

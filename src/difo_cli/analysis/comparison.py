@@ -26,7 +26,7 @@ from typing import Any, Literal
 import numpy as np
 
 from difo_cli.analysis import paper
-from difo_cli.analysis.curves import Curve, collect_curves, one_run_per_seed, paper_of, recipe_label
+from difo_cli.analysis.curves import EXPERT, Curve, collect_curves, one_run_per_seed, paper_of, recipe_label
 from difo_cli.analysis.levels import Levels
 from difo_cli.analysis.recipe_keys import counted, flat_keys
 from difo_cli.analysis.rundata import RunFiles
@@ -35,6 +35,20 @@ from difo_cli.errors import DifoError, RunError
 
 # Our curve is averaged over this many of the paper's logging intervals before the budget.
 SMOOTHING_POINTS = 5
+MIN_SEEDS = 3  # fewer seeds than this: a verdict that rests on them says so
+TAKEOFF = 0.05  # the paper's DIFO within this share of (expert − random) of random: not off yet
+RANDOM = "random"  # the reference level (levels.yaml) the qualifiers hold the band against
+QUALIFIER_RULES = (
+    "**When a verdict cannot tell.** A verdict carries a qualifier where it cannot discriminate: "
+    "*band holds random* — the paper's band at those steps contains the task's random level "
+    "(`random` in the task's levels.yaml), so a run that learned nothing is inside too; "
+    f"*before the paper's take-off* — the paper's DIFO mean on that panel is still within "
+    f"{TAKEOFF:.0%} of the way from the random level to the expert's at those steps (AntMaze: to "
+    "~626k), where the paper tells no method apart either; "
+    f"*n < {MIN_SEEDS} seeds* — fewer than {MIN_SEEDS} seeds; *random level not measured* — the "
+    "task has no random level, so the first two cannot be checked. Our spread is the sample std "
+    "over seeds (ddof 1), and [low, high] the 95% percentile-bootstrap interval of our mean over "
+    "seeds (2,000 resamples; none for one seed).")
 # Keys difo added after runs began recording their recipes, at the value that keeps what those
 # runs did (a key is added with such a default): a run that does not record one ran with it, so
 # it does not share a row with a run that set the key otherwise. The report reads run files
@@ -108,6 +122,7 @@ class Row:
     outcome: Outcome
     note: str = ""
     before_extension: bool = False  # the row of a budget its runs were extended from
+    qualifiers: tuple[str, ...] = ()  # why the verdict cannot discriminate (QUALIFIER_RULES)
 
     @property
     def percent(self) -> bool:
@@ -268,8 +283,28 @@ def compare(group: Group, levels: Levels, at: int | None = None) -> Row | None:
                 f"({steps_text(found.first_logged)})")
     else:
         band = found.band_at(window)
-        return dataclasses.replace(row, band=band, outcome=band.verdict(float(np.mean(ours))), note="")
+        return dataclasses.replace(row, band=band, outcome=band.verdict(float(np.mean(ours))), note="",
+                                   qualifiers=qualifiers(curve, band, window))
     return dataclasses.replace(row, outcome="not compared", note=note)
+
+
+def qualifiers(curve: Curve, band: paper.Band, window: np.ndarray) -> tuple[str, ...]:
+    """Why a verdict against ``band`` cannot discriminate (see :data:`QUALIFIER_RULES`)."""
+    found = []
+    random = curve.levels.get(RANDOM)
+    if random is None:
+        found.append("random level not measured")
+    else:
+        if band.low <= random <= band.high:
+            found.append("band holds random")
+        difo = paper.find(curve.task, "difo", curve.demos).curve if curve.task else None
+        expert = curve.levels.get(EXPERT, 1.0 if curve.metric == "success" else None)
+        if (difo is not None and not difo.flat and difo.reaches(float(window[-1])) and expert is not None
+                and abs(difo.band_at(window).mean - random) <= TAKEOFF * abs(expert - random)):
+            found.append("before the paper's take-off")
+    if curve.n_seeds < MIN_SEEDS:
+        found.append(f"n < {MIN_SEEDS} seeds")
+    return tuple(found)
 
 
 def recipe_files(run: RunFiles) -> list[str]:

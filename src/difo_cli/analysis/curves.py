@@ -31,6 +31,7 @@ import numpy as np
 from difo_cli.analysis import paper
 from difo_cli.analysis.levels import Levels
 from difo_cli.analysis.rundata import RunFiles
+from difo_cli.analysis.stats import seed_std
 from difo_cli.analysis.text import mean_std, metric_text
 from difo_cli.errors import RunError
 
@@ -276,6 +277,6 @@ def summary_table(curves: list[Curve]) -> tuple[str, str]:
                      f"**{mean_std(c.finals, pct)}** | {mean_std(c.bests, pct)} | "
                      + " | ".join(shown) + " |")
         writer.writerow([c.panel, c.label, c.n_seeds, c.metric, "eval-fallback" if c.fallback else c.source,
-                         int(c.steps[-1]), np.mean(c.finals), np.std(c.finals), np.mean(c.bests),
-                         np.std(c.bests), *[c.levels.get(n, "") for n in (EXPERT, *others)]])
+                         int(c.steps[-1]), np.mean(c.finals), seed_std(c.finals), np.mean(c.bests),
+                         seed_std(c.bests), *[c.levels.get(n, "") for n in (EXPERT, *others)]])
     return "\n".join(lines) + "\n", buf.getvalue()

@@ -18,6 +18,7 @@ from matplotlib.patches import Rectangle
 from matplotlib.ticker import FuncFormatter
 
 from difo_cli.analysis.curves import EXPERT, Curve, paper_of
+from difo_cli.analysis.stats import seed_std
 from difo_cli.files import atomic_write_bytes
 
 
@@ -136,7 +137,7 @@ def learning_curves_figure(curves: list[Curve], title_prefix: str = "", paper: b
         main = next((c for c in mine if not c.fallback), mine[0])
         colours = []
         for c in mine:
-            mean, std = c.values.mean(axis=0), c.values.std(axis=0)
+            mean, std = c.values.mean(axis=0), seed_std(c.values)
             notes = ([c.source_text] if c.fallback else []) + (
                 [f"x = {c.unit.replace('_', ' ')}"] if c.unit != main.unit else [])
             note = "".join(f", {n}" for n in notes)

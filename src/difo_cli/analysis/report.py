@@ -28,6 +28,7 @@ import numpy as np
 from difo_cli.analysis import levels as reference
 from difo_cli.analysis import paper
 from difo_cli.analysis.comparison import (
+    QUALIFIER_RULES,
     RULE,
     TASK_NAME,
     Entry,
@@ -41,6 +42,7 @@ from difo_cli.analysis.comparison import (
 from difo_cli.analysis.curves import EXPERT
 from difo_cli.analysis.plots import figure_bytes, learning_curves_figure
 from difo_cli.analysis.rundata import RunFiles, find_runs
+from difo_cli.analysis.stats import mean_interval, seed_std
 from difo_cli.analysis.text import number, steps_text
 from difo_cli.errors import DifoError
 from difo_cli.files import atomic_dir
@@ -49,8 +51,8 @@ MARKER = "<!-- written by `difo report` from run files: regenerate it rather tha
 INDEX = "index.md"
 CSV_FILE = "report.csv"
 CSV_COLUMNS = ("task", "curve", "method", "demos", "seeds", "unit", "metric", "reached", "window_start",
-               "k", "ours_mean", "ours_std", "final_mean", "paper", "paper_mean", "paper_low", "paper_high",
-               "verdict", "note")
+               "k", "ours_mean", "ours_std", "ours_low", "ours_high", "final_mean", "paper", "paper_mean",
+               "paper_low", "paper_high", "verdict", "qualifiers", "note")
 
 
 def _cell(text: object) -> str:
@@ -78,14 +80,19 @@ def _seeds(runs: list[RunFiles]) -> str:
 
 
 def _verdict(row: Row) -> str:
-    return f"**{row.outcome}**" if row.band is not None else row.outcome
+    if row.band is None:
+        return row.outcome
+    return f"**{row.outcome}**" + (f" ({'; '.join(row.qualifiers)})" if row.qualifiers else "")
 
 
 def _ours(row: Row) -> str:
     pct = row.percent
     value = number(float(np.mean(row.ours)), pct)
     if len(row.ours) > 1:
-        value += f" ± {number(float(np.std(row.ours)), pct)}"
+        interval = mean_interval(row.ours)
+        assert interval is not None
+        value += (f" ± {number(float(seed_std(row.ours)), pct)} "
+                  f"[{number(interval[0], pct)}, {number(interval[1], pct)}]")
     return (f"{value} (k = {len(row.window)}, {steps_text(row.window[0])}–{steps_text(row.reached)})"
             if len(row.window) > 1 else f"{value} (k = 1, at {steps_text(row.reached)})")
 
@@ -191,12 +198,12 @@ def _page(task: str, rows: list[Row], entries: list[tuple[Entry, str]], files: l
     if rows:
         lines += [f"![{task}: our training curves and the paper's]({task}.png)", "",
                   *_table(("recipe", "seeds", "budget reached",
-                           "ours: mean ± std over seeds (k points averaged)",
+                           "ours: mean ± std [95% interval] over seeds (k points averaged)",
                            "paper: mean [band] at the same steps", "verdict"),
                           ([r.curve.label, _seeds(r.runs), _reached(r), _ours(r), _paper(r), _verdict(r)]
                            for r in rows)), ""]
         notes = [f"- {r.curve.label}: {r.note}" for r in rows if r.note]
-        lines += [*notes, *([""] if notes else []), RULE, ""]
+        lines += [*notes, *([""] if notes else []), RULE, "", QUALIFIER_RULES, ""]
         lines += ["## Reference levels", "", *_table(("level", "value", "from"), _levels(rows, files, out)),
                   ""]
         departures = _departures(rows)
@@ -225,11 +232,13 @@ def _csv(rows: list[Row]) -> str:
     for r in rows:
         b, found = r.band, r.match.curve
         band = [f"{v:.6g}" for v in (b.mean, b.low, b.high)] if b else ["", "", ""]
+        interval = mean_interval(r.ours)
         writer.writerow([
             r.task, r.curve.label, r.curve.method or "", r.curve.demos or "", len(r.runs), r.curve.unit,
             r.curve.metric, int(r.reached), int(r.window[0]), len(r.window), f"{np.mean(r.ours):.6g}",
-            f"{np.std(r.ours):.6g}", f"{np.mean(r.curve.values[:, -1]):.6g}", found.source if found else "",
-            *band, r.outcome, r.note])
+            f"{seed_std(r.ours):.6g}", *([f"{v:.6g}" for v in interval] if interval else ["", ""]),
+            f"{np.mean(r.curve.values[:, -1]):.6g}", found.source if found else "",
+            *band, r.outcome, "; ".join(r.qualifiers), r.note])
     return buf.getvalue()
 
 
@@ -244,7 +253,8 @@ def _index(pages: dict[str, list[Row]], unread: list[Entry], out: Path, command:
         reached = ", ".join(dict.fromkeys(_reached(r) for r in rows)) or "–"
         seeds = " · ".join(f"{r.curve.label} {len(r.runs)}" for r in rows) or "–"
         body.append([f"[{task}]({task}.md)", verdicts, reached, seeds])
-    lines += [*_table(("task", "verdict (per recipe)", "budget reached", "seeds"), body), "", RULE, ""]
+    lines += [*_table(("task", "verdict (per recipe)", "budget reached", "seeds"), body), "", RULE, "",
+              QUALIFIER_RULES, ""]
     if unread:
         lines += ["## Runs that could not be read", "",
                   *(f"- {_link(e.run.path, out, e.run.path.name)}: {e.left_out}" for e in unread), ""]

@@ -15,11 +15,14 @@ def metric_text(value: float, percent: bool) -> str:
 
 
 def mean_std(values: Sequence[float] | np.ndarray, percent: bool) -> str:
-    """``mean ± std`` over seeds, NaN left out; ``–`` when no value is known."""
+    """``mean ± std`` over seeds (the sample std, ddof 1; 0 for one seed), NaN left out; ``–``
+    when no value is known."""
     arr = np.asarray(values, dtype=float)
-    if np.isnan(arr).all():
+    known = arr[~np.isnan(arr)]
+    if not len(known):
         return "–"
-    return f"{metric_text(float(np.nanmean(arr)), percent)} ± {metric_text(float(np.nanstd(arr)), percent)}"
+    std = float(known.std(ddof=1)) if len(known) > 1 else 0.0
+    return f"{metric_text(float(known.mean()), percent)} ± {metric_text(std, percent)}"
 
 
 def success_or_return(success: float, return_mean: float, padded: bool = False) -> str:
