@@ -478,3 +478,24 @@ def test_the_aggregate_statistics_are_rliables() -> None:
     low, high = stats.iqm_interval(x)
     assert low < stats.iqm(x) < high
     assert stats.seed_std([1.0, 3.0]) == pytest.approx(np.sqrt(2)) and stats.mean_interval([1.0]) is None
+
+
+def test_the_index_puts_difo_against_each_baseline_at_the_same_budget(tmp_path: Path) -> None:
+    """DIFO minus GAIfO on one task at 200k, ours (+50 points: a flipped difference fails) and
+    the paper's, and across tasks the IQM and the probability of improvement; a baseline run at
+    another budget makes no pair."""
+    for seed in range(3):
+        write_run(tmp_path / "a", "pointmaze", "difo", seed, [0.8 + 0.01 * seed] * 100, demos=60)
+        write_run(tmp_path / "a", "pointmaze", "gaifo", seed, [0.3 + 0.01 * seed] * 100, demos=60)
+        write_run(tmp_path / "a", "pointmaze", "waifo", seed, [0.3] * 50, demos=60)  # 100k: no pair
+    (tmp_path / "a" / "levels.yaml").write_text("random: 0.0\n")
+    out = tmp_path / "report"
+    assert invoke("report", str(tmp_path / "a"), "--out", str(out))[0] == 0
+    index = (out / "index.md").read_text()
+    (line,) = [ln for ln in index.splitlines() if ln.startswith("| pointmaze | 200k | difo |")]
+    cells = [c.strip() for c in line.split("|")[1:-1]]
+    assert cells[3:5] == ["gaifo", "3 / 3"] and cells[5].startswith("50.0% [")
+    assert float(cells[6].rstrip("%")) > 0  # the paper's DIFO is above its GAIfO at 200k too
+    assert "| gaifo | pointmaze @ 200k | 0.81 [" in index and "| 1.00 [1.00, 1.00] |" in index
+    assert "waifo" not in index.split("## DIFO against the baselines")[1].split("**DIFO against")[0]
+    assert (out / "aggregate.png").is_file()

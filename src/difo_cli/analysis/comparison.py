@@ -299,7 +299,8 @@ def qualifiers(curve: Curve, band: paper.Band, window: np.ndarray) -> tuple[str,
             found.append("band holds random")
         difo = paper.find(curve.task, "difo", curve.demos).curve if curve.task else None
         expert = curve.levels.get(EXPERT, 1.0 if curve.metric == "success" else None)
-        if (difo is not None and not difo.flat and difo.reaches(float(window[-1])) and expert is not None
+        if (curve.unit == "env_steps" and difo is not None and expert is not None and not difo.flat
+                and difo.reaches(float(window[-1]))
                 and abs(difo.band_at(window).mean - random) <= TAKEOFF * abs(expert - random)):
             found.append("before the paper's take-off")
     if curve.n_seeds < MIN_SEEDS:

@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 from matplotlib.ticker import FuncFormatter
 
+from difo_cli.analysis.claims import Aggregate
 from difo_cli.analysis.curves import EXPERT, Curve, paper_of
 from difo_cli.analysis.stats import seed_std
 from difo_cli.files import atomic_write_bytes
@@ -169,6 +170,32 @@ def learning_curves_figure(curves: list[Curve], title_prefix: str = "", paper: b
             else "training episodes; eval.csv where marked")
     bands = "\npaper: its mean dashed, ± 1 std over its 5 seeds light (Fig. 3/4)" if drawn else ""
     fig.suptitle(f"mean ± 1 std over seeds; {what}{bands}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def aggregates_figure(found: list[Aggregate]) -> Figure:
+    """Across tasks: the IQM of normalised scores of DIFO and each baseline with their 95%
+    intervals (left), and P(DIFO > baseline) with its interval (right)."""
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 0.6 * len(found) + 1.8), squeeze=True)
+    y = np.arange(len(found))
+    for offset, (name, pick, colour) in enumerate((("DIFO", lambda a: a.difo_iqm, "C0"),
+                                                   ("baseline", lambda a: a.baseline_iqm, "C1"))):
+        values = np.array([pick(a) for a in found])
+        left.errorbar(values[:, 0], y + (0.15 if offset else -0.15), xerr=[values[:, 0] - values[:, 1],
+                      values[:, 2] - values[:, 0]], fmt="o", color=colour, capsize=3, label=name)
+    left.set(yticks=y, yticklabels=[f"vs {a.baseline} ({len(a.tasks)} tasks)" for a in found],
+             xlabel="IQM of normalised score (random 0, expert 1)")
+    left.axvline(0, color="0.6", lw=0.8)
+    left.axvline(1, color="k", ls="--", lw=0.8)
+    left.legend(fontsize=8, loc="best")
+    values = np.array([a.improvement for a in found])
+    right.errorbar(values[:, 0], y, xerr=[values[:, 0] - values[:, 1], values[:, 2] - values[:, 0]],
+                   fmt="o", color="C2", capsize=3)
+    right.axvline(0.5, color="0.6", ls="--", lw=0.8)
+    right.set(yticks=y, yticklabels=[f"DIFO > {a.baseline}" for a in found], xlim=(0, 1),
+              xlabel="probability of improvement")
+    fig.suptitle("across tasks: 95% stratified-bootstrap intervals over seeds", fontsize=9)
     fig.tight_layout()
     return fig
 

@@ -25,8 +25,9 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
+from difo_cli.analysis import claims, paper
 from difo_cli.analysis import levels as reference
-from difo_cli.analysis import paper
+from difo_cli.analysis.claims import Aggregate
 from difo_cli.analysis.comparison import (
     QUALIFIER_RULES,
     RULE,
@@ -40,7 +41,7 @@ from difo_cli.analysis.comparison import (
     recipe_files,
 )
 from difo_cli.analysis.curves import EXPERT
-from difo_cli.analysis.plots import figure_bytes, learning_curves_figure
+from difo_cli.analysis.plots import aggregates_figure, figure_bytes, learning_curves_figure
 from difo_cli.analysis.rundata import RunFiles, find_runs
 from difo_cli.analysis.stats import mean_interval, seed_std
 from difo_cli.analysis.text import number, steps_text
@@ -50,6 +51,7 @@ from difo_cli.files import atomic_dir
 MARKER = "<!-- written by `difo report` from run files: regenerate it rather than edit it -->"
 INDEX = "index.md"
 CSV_FILE = "report.csv"
+AGGREGATE_FIGURE = "aggregate.png"
 CSV_COLUMNS = ("task", "curve", "method", "demos", "seeds", "unit", "metric", "reached", "window_start",
                "k", "ours_mean", "ours_std", "ours_low", "ours_high", "final_mean", "paper", "paper_mean",
                "paper_low", "paper_high", "verdict", "qualifiers", "note")
@@ -242,7 +244,37 @@ def _csv(rows: list[Row]) -> str:
     return buf.getvalue()
 
 
-def _index(pages: dict[str, list[Row]], unread: list[Entry], out: Path, command: str) -> str:
+def _interval(value: float, interval: tuple[float, float] | None, percent: bool) -> str:
+    shown = number(value, percent)
+    return shown + (f" [{number(interval[0], percent)}, {number(interval[1], percent)}]" if interval else "")
+
+
+def _claims(rows: list[Row]) -> tuple[list[str], list[Aggregate]]:
+    """The index's DIFO-against-baselines table and the aggregates it rests on."""
+    found = claims.pairs(rows)
+    if not found:
+        return ["No task has a DIFO row and a baseline row at the same budget yet.", ""], []
+    table = _table(("task", "budget", "DIFO row", "baseline row", "seeds", "ours: DIFO − baseline [95%]",
+                    "paper: DIFO − baseline"), (
+        [p.difo.task, steps_text(p.difo.reached), p.difo.curve.label, p.baseline.curve.label,
+         f"{len(p.difo.ours)} / {len(p.baseline.ours)}", _interval(p.ours, p.interval, p.difo.percent),
+         "–" if p.paper is None else number(p.paper, p.difo.percent)] for p in found))
+    summary = claims.aggregates(found)
+    lines = [*table, ""]
+    if summary:
+        lines += [f"![DIFO against each baseline across tasks]({AGGREGATE_FIGURE})", "",
+                  *_table(("baseline", "tasks @ budget", "DIFO IQM [95%]", "baseline IQM [95%]",
+                           "P(DIFO > baseline) [95%]"), (
+                      [a.baseline, ", ".join(a.tasks), *(f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, lo, hi in
+                                                          (a.difo_iqm, a.baseline_iqm, a.improvement))]
+                      for a in summary)), ""]
+    else:
+        lines += ["No pair has random and expert levels for both rows: no aggregate yet.", ""]
+    return [*lines, claims.RULES, ""], summary
+
+
+def _index(pages: dict[str, list[Row]], unread: list[Entry], out: Path, command: str,
+           claims_lines: list[str]) -> str:
     lines = [MARKER, "# Reproduction report: our runs against the paper's curves", "",
              f"Made by `{command}` from the run files alone (`recipe.yaml`, `meta.json`, `metrics.jsonl`, "
              f"`eval.csv`). Each task's page has the figure, the table, the levels, the departures and the "
@@ -254,7 +286,7 @@ def _index(pages: dict[str, list[Row]], unread: list[Entry], out: Path, command:
         seeds = " · ".join(f"{r.curve.label} {len(r.runs)}" for r in rows) or "–"
         body.append([f"[{task}]({task}.md)", verdicts, reached, seeds])
     lines += [*_table(("task", "verdict (per recipe)", "budget reached", "seeds"), body), "", RULE, "",
-              QUALIFIER_RULES, ""]
+              QUALIFIER_RULES, "", "## DIFO against the baselines, at the same budget", "", *claims_lines]
     if unread:
         lines += ["## Runs that could not be read", "",
                   *(f"- {_link(e.run.path, out, e.run.path.name)}: {e.left_out}" for e in unread), ""]
@@ -304,8 +336,14 @@ def build_report(paths: list[Path], out: Path, command: str) -> tuple[dict[str, 
             out_files[f"{task}.png"] = figure_bytes(fig, "png")
             plt.close(fig)
         out_files[f"{task}.md"] = _page(task, rows, listed[task], files_of[task], out, command).encode()
-    out_files[INDEX] = _index({t: rows_of.get(t, []) for t in tasks}, unread, out, command).encode()
     all_rows = [r for t in tasks for r in rows_of.get(t, [])]
+    claims_lines, summary = _claims(all_rows)
+    if summary:
+        fig = aggregates_figure(summary)
+        out_files[AGGREGATE_FIGURE] = figure_bytes(fig, "png")
+        plt.close(fig)
+    out_files[INDEX] = _index({t: rows_of.get(t, []) for t in tasks}, unread, out, command,
+                              claims_lines).encode()
     out_files[CSV_FILE] = _csv(all_rows).encode()
     return out_files, all_rows
 

@@ -35,7 +35,8 @@ def mean_interval(values: Sequence[float] | np.ndarray) -> tuple[float, float] |
     return float(low), float(high)
 
 
-def difference_interval(a: Sequence[float], b: Sequence[float]) -> tuple[float, float] | None:
+def difference_interval(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray
+                        ) -> tuple[float, float] | None:
     """The 95% bootstrap interval of mean(a) − mean(b), seeds of each resampled apart; None
     when either has one seed only."""
     x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
