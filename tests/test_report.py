@@ -70,7 +70,7 @@ def test_a_report_from_the_committed_runs(tmp_path: Path) -> None:
     code, said = invoke("report", *folders, "--out", str(out))
     assert code == 0, said
     assert sorted(p.name for p in out.iterdir()) == [
-        "antmaze.md", "antmaze.png", "door.md", "door.png", "index.md", "pointmaze-umaze.md",
+        "aggregate.png", "antmaze.md", "antmaze.png", "door.md", "door.png", "index.md", "pointmaze-umaze.md",
         "pointmaze-umaze.png", "report.csv"]
     index = (out / "index.md").read_text()
     assert index.startswith(MARKER)
