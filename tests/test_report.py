@@ -441,9 +441,41 @@ def test_a_key_an_older_run_did_not_record_counts_at_the_value_it_keeps(tmp_path
     with_crop(write_run(tmp_path, "drawer", "difo", 0, [0.5] * 10), "resized")
     out = tmp_path / "report"
     assert invoke("report", str(tmp_path), "--out", str(out))[0] == 0
-    rows = {curve: (r["seeds"], float(r["ours_mean"])) for (_, curve), r in report_rows(out).items()}
+    rows = {r["recipe_keys"]: (r["seeds"], float(r["ours_mean"])) for r in report_rows(out).values()}
     assert rows == {"difo method.condition_crop_mode=translate": ("2", pytest.approx(0.2)),
                     "difo method.condition_crop_mode=resized": ("1", pytest.approx(0.5))}
+
+
+def test_a_long_row_label_is_a_letter_with_its_keys_beside_the_figure(tmp_path: Path) -> None:
+    """Rows of one task that differ in several keys are named ``difo [a]``, ``[b]`` in the tables
+    and the legend; the page's key table and the CSV keep what each set."""
+    for rate, lr in ((0.2, 1e-3), (0.4, 1e-4)):
+        run = write_run(tmp_path, "drawer", "difo", 0, [rate] * 10)
+        recipe = yaml.safe_load((run / "recipe.yaml").read_text())
+        recipe["method"].update(condition_crop_mode="resized", disc_lr=lr, paired_noise=lr > 5e-4)
+        (run / "recipe.yaml").write_text(yaml.safe_dump(recipe))
+    out = tmp_path / "report"
+    assert invoke("report", str(tmp_path), "--out", str(out))[0] == 0
+    rows = report_rows(out)
+    assert sorted(curve for _, curve in rows) == ["difo [a]", "difo [b]"]
+    keys = {r["curve"]: r["recipe_keys"] for r in rows.values()}
+    assert keys["difo [a]"] == "difo method.disc_lr=0.001 method.paired_noise=true"
+    page = (out / "drawer.md").read_text()
+    assert "| difo [b] | difo method.disc_lr=0.0001 method.paired_noise=false |" in page
+    assert "| difo [a] | 1 (s0) |" in page and "difo [a] **" in (out / "index.md").read_text()
+
+
+def test_a_run_is_grouped_at_the_precision_it_ran_in(tmp_path: Path) -> None:
+    """A recipe's ``precision: auto`` runs bf16 on some machines: meta.json's resolved precision
+    splits the rows, not the recipe's word."""
+    for seed, precision in ((0, "fp32"), (1, "fp32"), (2, "bf16")):
+        run = write_run(tmp_path, "pointmaze", "difo", seed, [0.5] * 100, demos=60)
+        meta = json.loads((run / "meta.json").read_text())
+        (run / "meta.json").write_text(json.dumps({**meta, "precision": precision}))
+    out = tmp_path / "report"
+    assert invoke("report", str(tmp_path), "--out", str(out))[0] == 0
+    assert {curve: r["seeds"] for (_, curve), r in report_rows(out).items()} == {
+        "difo precision=fp32": "2", "difo precision=bf16": "1"}
 
 
 def test_the_keys_older_runs_lack_are_listed_at_the_schemas_defaults() -> None:

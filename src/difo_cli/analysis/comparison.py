@@ -123,6 +123,7 @@ class Row:
     note: str = ""
     before_extension: bool = False  # the row of a budget its runs were extended from
     qualifiers: tuple[str, ...] = ()  # why the verdict cannot discriminate (QUALIFIER_RULES)
+    full_label: str = ""  # the whole label, where ``curve.label`` is its short form (a letter)
 
     @property
     def percent(self) -> bool:
@@ -154,9 +155,33 @@ def read_entries(runs: list[RunFiles]) -> list[Entry]:
     return entries
 
 
-def _as_ran(recipe: dict[str, Any]) -> dict[str, str]:
-    """The recipe flat, with the keys an older difo did not write at the value they keep."""
-    return {**{k: json.dumps(v, sort_keys=True) for k, v in ADDED_KEYS.items()}, **flat_keys(recipe)}
+def _as_ran(run: RunFiles) -> dict[str, str]:
+    """The run's recipe flat, with the keys an older difo did not write at the value they keep,
+    and its precision as the run resolved it (meta.json), not the recipe's ``auto``."""
+    added = {k: json.dumps(v, sort_keys=True) for k, v in ADDED_KEYS.items()}
+    flat = {**added, **flat_keys(run.recipe_data())}
+    resolved = run.meta().get("precision")
+    if resolved in ("fp32", "bf16"):
+        flat["precision"] = json.dumps(resolved)
+    return flat
+
+
+LABEL_MAX = 40  # a longer row label is shown as a letter, with a key table beside the figure
+
+
+def short_labels(rows: list[Row]) -> list[Row]:
+    """Rows whose label is longer than :data:`LABEL_MAX` get ``<recipe> [a]``, ``[b]``…, in
+    order, their whole label kept in ``full_label``."""
+    out, n = [], 0
+    for row in rows:
+        label = row.curve.label
+        if len(label) > LABEL_MAX:
+            short = f"{label.split()[0]} [{chr(ord('a') + n % 26)}{n // 26 or ''}]"
+            n += 1
+            curve = dataclasses.replace(row.curve, label=short)
+            row = dataclasses.replace(row, curve=curve, full_label=label)
+        out.append(row)
+    return out
 
 
 def _conflicts(a: dict[str, str], b: dict[str, str]) -> set[str]:
@@ -179,7 +204,7 @@ def group_runs(entries: list[Entry]) -> tuple[list[Group], list[Entry]]:
         if entry.left_out:
             continue
         recipe = entry.run.recipe_data()
-        flat, folder = _as_ran(recipe), entry.run.path.parent
+        flat, folder = _as_ran(entry.run), entry.run.path.parent
         sets = by_name[recipe["task"], recipe["name"]]
         home = next((m for f, m in sets if f == folder and not any(_conflicts(o, flat) for _, o in m)), None)
         if home is None:

@@ -39,6 +39,7 @@ from difo_cli.analysis.comparison import (
     group_runs,
     read_entries,
     recipe_files,
+    short_labels,
 )
 from difo_cli.analysis.curves import EXPERT
 from difo_cli.analysis.plots import aggregates_figure, figure_bytes, learning_curves_figure
@@ -54,7 +55,7 @@ CSV_FILE = "report.csv"
 AGGREGATE_FIGURE = "aggregate.png"
 CSV_COLUMNS = ("task", "curve", "method", "demos", "seeds", "unit", "metric", "reached", "window_start",
                "k", "ours_mean", "ours_std", "ours_low", "ours_high", "final_mean", "paper", "paper_mean",
-               "paper_low", "paper_high", "verdict", "qualifiers", "note")
+               "paper_low", "paper_high", "verdict", "qualifiers", "note", "recipe_keys")
 
 
 def _cell(text: object) -> str:
@@ -204,6 +205,11 @@ def _page(task: str, rows: list[Row], entries: list[tuple[Entry, str]], files: l
                            "paper: mean [band] at the same steps", "verdict"),
                           ([r.curve.label, _seeds(r.runs), _reached(r), _ours(r), _paper(r), _verdict(r)]
                            for r in rows)), ""]
+        keys = [[r.curve.label, r.full_label] for r in rows if r.full_label]
+        if keys:
+            lines += ["Rows named by a letter, with what their recipes set:", "",
+                      *_table(("row", "recipe as it ran (the keys in which this task's rows differ)"), keys),
+                      ""]
         notes = [f"- {r.curve.label}: {r.note}" for r in rows if r.note]
         lines += [*notes, *([""] if notes else []), RULE, "", QUALIFIER_RULES, ""]
         lines += ["## Reference levels", "", *_table(("level", "value", "from"), _levels(rows, files, out)),
@@ -240,7 +246,7 @@ def _csv(rows: list[Row]) -> str:
             r.curve.metric, int(r.reached), int(r.window[0]), len(r.window), f"{np.mean(r.ours):.6g}",
             f"{seed_std(r.ours):.6g}", *([f"{v:.6g}" for v in interval] if interval else ["", ""]),
             f"{np.mean(r.curve.values[:, -1]):.6g}", found.source if found else "",
-            *band, r.outcome, "; ".join(r.qualifiers), r.note])
+            *band, r.outcome, "; ".join(r.qualifiers), r.note, r.full_label or r.curve.label])
     return buf.getvalue()
 
 
@@ -330,7 +336,9 @@ def build_report(paths: list[Path], out: Path, command: str) -> tuple[dict[str, 
     tasks = sorted({*rows_of, *listed})
     out_files = {}
     for task in tasks:
-        rows = rows_of.get(task, [])
+        rows = rows_of[task] = short_labels(rows_of.get(task, []))
+        short = {r.full_label: r.curve.label for r in rows if r.full_label}
+        listed[task] = [(entry, short.get(label, label)) for entry, label in listed[task]]
         if rows:  # a row at a budget a run was extended from draws no curve of its own
             fig = learning_curves_figure([r.curve for r in rows if not r.before_extension], paper=True)
             out_files[f"{task}.png"] = figure_bytes(fig, "png")
