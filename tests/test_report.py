@@ -450,7 +450,7 @@ def test_a_long_row_label_is_a_letter_with_its_keys_beside_the_figure(tmp_path: 
     """Rows of one task that differ in several keys are named ``difo [a]``, ``[b]`` in the tables
     and the legend; the page's key table and the CSV keep what each set."""
     for rate, lr in ((0.2, 1e-3), (0.4, 1e-4)):
-        run = write_run(tmp_path, "drawer", "difo", 0, [rate] * 10)
+        run = write_run(tmp_path, "drawer", "difo", 0, [rate] * 10, every=20000)
         recipe = yaml.safe_load((run / "recipe.yaml").read_text())
         recipe["method"].update(condition_crop_mode="resized", disc_lr=lr, paired_noise=lr > 5e-4)
         (run / "recipe.yaml").write_text(yaml.safe_dump(recipe))
