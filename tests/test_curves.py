@@ -172,8 +172,9 @@ def test_plotting_modules_import_no_training_code() -> None:
     assert result.stdout.strip() == "[]", result.stdout
 
 
-def test_a_curve_counting_batches_beside_env_steps_says_so_in_the_legend(tmp_path: Path) -> None:
-    """BC's x is gradient batches, not env steps: on a shared axis its legend must say so."""
+def test_a_curve_counting_batches_beside_env_steps_is_a_level_that_says_so(tmp_path: Path) -> None:
+    """BC's x is gradient batches, not env steps: on a shared axis it is its final value, a
+    level whose legend says after how many batches, not a curve racing along the env steps."""
     write_run(tmp_path, 0, [0.1, 0.3])
     bc = tmp_path / "pointmaze__bc__s0__20260101-000009"
     bc.mkdir()
@@ -187,7 +188,8 @@ def test_a_curve_counting_batches_beside_env_steps_says_so_in_the_legend(tmp_pat
     figure = learning_curves_figure(collect_curves(find_runs(tmp_path)))
     (ax,) = figure.axes
     labels = [text.get_text() for text in ax.get_legend().get_texts()]
-    assert "bc (n=1, eval.csv: no training episodes, x = batches)" in labels
+    bc_label = "bc: final after 1k batches (n=1, eval.csv: no training episodes)"
+    assert bc_label in labels and _lines(figure)[bc_label] == [0.6]
     assert "difo (n=1)" in labels and ax.get_xlabel() == "env steps"
 
 
@@ -196,3 +198,29 @@ def test_step_ticks_are_short() -> None:
 
     assert [step_label(x) for x in (0, 500, 50_000, 250_000, 1_500_000, 2e6)] == [
         "0", "500", "50k", "250k", "1.5M", "2M"]
+
+
+def test_every_curve_has_its_own_style_a_whole_legend_and_a_y_range_that_fits(tmp_path: Path) -> None:
+    """25 recipes on one panel: 25 distinct (colour, line style) pairs, every one in the legend,
+    which the saved figure holds whole; y fits the curves (0.1-0.3), with the expert's level
+    (1.0) written at the top edge instead of stretching the axis."""
+    from difo_cli.analysis.plots import figure_bytes
+
+    for i in range(25):
+        write_run(tmp_path / f"r{i}", 0, [0.1 + 0.2 * i / 24] * 3, {**RECIPE, "name": f"pointmaze-r{i:02d}"})
+    figure = learning_curves_figure(collect_curves(find_runs(tmp_path)))
+    (ax,) = figure.axes
+    ours = [line for line in ax.get_lines() if line.get_label().startswith("r")]
+    assert len(ours) == 25 and len({(line.get_color(), line.get_linestyle()) for line in ours}) == 25
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert all(f"r{i:02d} (n=1)" in labels for i in range(25)) and "expert" in labels
+    low, high = ax.get_ylim()
+    assert 0.05 < low < 0.1 and 0.3 < high < 0.35
+    assert any("expert 100% ↑" in t.get_text() for t in ax.texts)
+    from io import BytesIO
+
+    from PIL import Image
+
+    fig_h = figure.get_size_inches()[1] * 120
+    saved = Image.open(BytesIO(figure_bytes(figure, "png")))
+    assert saved.size[1] > 1.5 * fig_h  # the saved image grew to hold the legend below the panel

@@ -102,52 +102,103 @@ def step_label(x: float, _pos: object = None) -> str:
     return f"{x:g}"
 
 
-def _draw_paper(ax: Axes, mine: list[Curve], colours: list[str]) -> int:
-    """The paper's mean (dashed) and band of each method the panel shows, in the colour of the
-    first curve of that method, lighter, over the panel's x range and never past the paper's
-    last point; returns how many it drew."""
+# Our curves' styles: ten colours, then the same ten with another line style (the paper's
+# curves are thin dashed lines in the colour of the row they are compared with).
+STYLES = tuple((f"C{i}", ls) for ls in ("-", "-.", ":", (0, (8, 2))) for i in range(10))
+
+
+def _draw_paper(ax: Axes, mine: list[Curve], colours: list[str]) -> tuple[int, list[float]]:
+    """The paper's mean (dashed) and band of each method the panel shows, in the colour of that
+    method's curve that reaches furthest (the row compared over most of it), lighter, over the
+    panel's x range and never past the paper's last point, success bands kept within [0, 1];
+    returns how many it drew and the y values drawn."""
     end = max(float(c.steps[-1]) for c in mine)
-    drawn = set()
+    furthest: dict[tuple[str, str], tuple[float, str, Curve]] = {}
     for c, colour in zip(mine, colours, strict=True):
         match = paper_of(c).curve
-        if match is None or (match.panel, match.method) in drawn:
-            continue
+        if match is not None:
+            key = (match.panel, match.method)
+            if key not in furthest or float(c.steps[-1]) > furthest[key][0]:
+                furthest[key] = (float(c.steps[-1]), colour, c)
+    ys: list[float] = []
+    for _, colour, c in furthest.values():
+        match = paper_of(c).curve
+        assert match is not None
         x, mean, low, high = match.clipped(end)
+        if c.metric == "success":
+            low, high = np.clip(low, 0, 1), np.clip(high, 0, 1)
         if len(x):
-            drawn.add((match.panel, match.method))
-            ax.plot(x, mean, color=colour, ls="--", lw=1, alpha=0.6,
+            ax.plot(x, mean, color=colour, ls="--", lw=1, alpha=0.7,
                     label=f"paper {match.method} ({match.source}, 5 seeds)")
-            ax.fill_between(x, low, high, color=colour, alpha=0.08, lw=0)
-    return len(drawn)
+            ax.fill_between(x, low, high, color=colour, alpha=0.1, lw=0)
+            ys += [float(low.min()), float(high.max())]
+    return len(furthest), ys
 
 
-def learning_curves_figure(curves: list[Curve], title_prefix: str = "", paper: bool = False) -> Figure:
-    """Fig. 3/4 layout: one panel per task (or other key), mean ± 1 std over seeds per curve, the
-    expert's level dashed and every other reference level a labelled dotted line. The y label
-    names the curves' source (training episodes or eval.csv); a curve read from another source
-    than its panel's (BC's evaluations among training-episode curves) says so in the legend, and
-    so does one counting another unit on the shared x axis (BC's batches beside env steps).
-    ``paper`` adds the paper's curve of each method shown (:func:`_draw_paper`), with the legend
-    below the panel, where it covers no band."""
+def _mark_off_scale(ax: Axes, levels: list[tuple[str, float]], percent: bool) -> None:
+    """A level outside the zoomed y range is written at the edge it lies beyond."""
+    low, high = ax.get_ylim()
+    for name, value in levels:
+        if value > high or value < low:
+            text = f"{name} {value:.0%}" if percent else f"{name} {value:,.1f}"
+            ax.annotate(f"{text} {'↑' if value > high else '↓'}", xy=(1.0, 1.0 if value > high else 0.0),
+                        xycoords="axes fraction", ha="right", va="top" if value > high else "bottom",
+                        fontsize=7, color="0.3")
+
+
+def learning_curves_figure(curves: list[Curve], title_prefix: str = "", paper: bool = False,
+                           windows: dict[str, list[tuple[float, float]]] | None = None) -> Figure:
+    """Fig. 3/4 layout: one panel per task (or other key), mean ± 1 std (sample std) over seeds
+    per curve, each curve its own colour and line style, the expert's level dashed and every
+    other reference level a labelled dotted line. The y label names the curves' source
+    (training episodes or eval.csv); a curve read from another source than its panel's says so
+    in the legend. A curve counting another unit than the panel's x axis (BC's batches beside
+    env steps) is drawn as a level, its final value, not as a curve. ``paper`` adds the paper's
+    curve of each method shown (:func:`_draw_paper`); ``windows`` (per panel) shades the steps a
+    report compared. The y range fits the curves and bands (a level beyond it is written at its
+    edge), and the legend sits below each panel, whole: the figure is saved to fit it."""
     panels = list(dict.fromkeys(c.panel for c in curves))
     drawn = 0
     width = 4.2 * len(panels) if not paper else max(5.0 * len(panels), 6.4)
-    fig, axes = plt.subplots(1, len(panels), figsize=(width, 3.4 if not paper else 5.2), squeeze=False)
+    fig, axes = plt.subplots(1, len(panels), figsize=(width, 3.4 if not paper else 4.2), squeeze=False)
+    styles = iter(STYLES * (1 + len(curves) // len(STYLES)))
     for ax, panel in zip(axes[0], panels, strict=True):
         mine = [c for c in curves if c.panel == panel]
         main = next((c for c in mine if not c.fallback), mine[0])
-        colours = []
+        colours, ys, drawn_curves = [], [], []
         for c in mine:
+            colour, style = next(styles)
+            notes = [c.source_text] if c.fallback else []
+            if c.unit != main.unit:  # another x unit: its final value, as a level
+                final = float(c.values[:, -1].mean())
+                label = (f"{c.label}: final after {step_label(float(c.steps[-1]))} "
+                         f"{c.unit.replace('_', ' ')} (n={c.n_seeds}{''.join(f', {n}' for n in notes)})")
+                ax.axhline(final, color=colour, ls=style, lw=1.5, label=label)
+                ax.plot([1.0], [final], marker="D", color=colour, transform=ax.get_yaxis_transform(),
+                        clip_on=False, label="_marker")
+                ys.append(final)
+                continue
             mean, std = c.values.mean(axis=0), seed_std(c.values)
-            notes = ([c.source_text] if c.fallback else []) + (
-                [f"x = {c.unit.replace('_', ' ')}"] if c.unit != main.unit else [])
             note = "".join(f", {n}" for n in notes)
-            (line,) = ax.plot(c.steps, mean, label=f"{c.label} (n={c.n_seeds}{note})")
-            ax.fill_between(c.steps, mean - std, mean + std, color=line.get_color(), alpha=0.2)
-            colours.append(line.get_color())
-        if paper:
-            drawn += _draw_paper(ax, mine, colours)
-        levels = dict.fromkeys((name, value) for c in mine for name, value in c.levels.items())
+            ax.plot(c.steps, mean, color=colour, ls=style, label=f"{c.label} (n={c.n_seeds}{note})")
+            low, high = mean - std, mean + std
+            if c.metric == "success":
+                low, high = np.clip(low, 0, 1), np.clip(high, 0, 1)
+            ax.fill_between(c.steps, low, high, color=colour, alpha=0.2)
+            ys += [float(low.min()), float(high.max())]
+            colours.append(colour)
+            drawn_curves.append(c)
+        if paper and drawn_curves:
+            count, paper_ys = _draw_paper(ax, drawn_curves, colours)
+            drawn += count
+            ys += paper_ys
+        for start, end in (windows or {}).get(panel, []):
+            ax.axvspan(start, end, color="0.85", alpha=0.5, lw=0, zorder=0)
+        if (windows or {}).get(panel):
+            ax.axvspan(0, 0, color="0.85", alpha=0.5, lw=0, label="steps compared")
+        span = (max(ys) - min(ys)) or 1.0
+        ax.set_ylim(min(ys) - 0.08 * span, max(ys) + 0.08 * span)
+        levels = list(dict.fromkeys((name, value) for c in mine for name, value in c.levels.items()))
         others = 0
         for name, value in levels:
             if name == EXPERT:
@@ -156,21 +207,21 @@ def learning_curves_figure(curves: list[Curve], title_prefix: str = "", paper: b
                 ax.axhline(value, color="0.35", ls=LEVEL_STYLES[others % len(LEVEL_STYLES)], lw=1.2,
                            label=name)
                 others += 1
+        ax.set_ylim(min(ys) - 0.08 * span, max(ys) + 0.08 * span)  # the levels do not widen it
+        _mark_off_scale(ax, levels, main.metric == "success")
         what = "success rate" if main.metric == "success" else "return"
         ax.xaxis.set_major_formatter(FuncFormatter(step_label))
         ax.set(title=f"{title_prefix}{panel}", xlabel=main.unit.replace("_", " "),
                ylabel=f"{what} ({'training episodes' if main.source == 'train' else 'evaluation'})")
-        if paper:
-            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
-        else:
-            ax.legend(fontsize=7)
     sources = {c.source for c in curves}
     what = ("training episodes (last 100, stochastic)" if sources == {"train"}
             else "eval.csv (deterministic evaluations)" if sources == {"eval"}
             else "training episodes; eval.csv where marked")
     bands = "\npaper: its mean dashed, ± 1 std over its 5 seeds light (Fig. 3/4)" if drawn else ""
     fig.suptitle(f"mean ± 1 std over seeds; {what}{bands}", fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout()  # the panels first; the legends below them are fitted by the saved bbox
+    for ax in axes[0]:
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1, frameon=False)
     return fig
 
 
@@ -204,7 +255,8 @@ def figure_bytes(fig: Figure, fmt: str) -> bytes:
     """``fig`` as a PNG or PDF file's bytes, with no date in them, so a figure redrawn
     from the same runs is the same file."""
     buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=120, metadata={"CreationDate": None} if fmt == "pdf" else None)
+    fig.savefig(buf, format=fmt, dpi=120, bbox_inches="tight",  # the legends below the panels too
+                metadata={"CreationDate": None} if fmt == "pdf" else None)
     return buf.getvalue()
 
 

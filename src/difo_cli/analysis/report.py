@@ -340,7 +340,12 @@ def build_report(paths: list[Path], out: Path, command: str) -> tuple[dict[str, 
         short = {r.full_label: r.curve.label for r in rows if r.full_label}
         listed[task] = [(entry, short.get(label, label)) for entry, label in listed[task]]
         if rows:  # a row at a budget a run was extended from draws no curve of its own
-            fig = learning_curves_figure([r.curve for r in rows if not r.before_extension], paper=True)
+            windows: dict[str, list[tuple[float, float]]] = {r.curve.panel: [] for r in rows}
+            for r in rows:
+                if r.band is not None and r.curve.unit == "env_steps":
+                    windows[r.curve.panel].append((float(r.window[0]), r.reached))
+            fig = learning_curves_figure([r.curve for r in rows if not r.before_extension], paper=True,
+                                         windows=windows)
             out_files[f"{task}.png"] = figure_bytes(fig, "png")
             plt.close(fig)
         out_files[f"{task}.md"] = _page(task, rows, listed[task], files_of[task], out, command).encode()
