@@ -22,7 +22,7 @@ ALLOWED = {
     "runs": {"recipes", "analysis", "errors", "files", "versions"},
     "generation": {"data", "envs", "methods"},
     "workflows": {"workflows", "data", "envs", "errors", "files", "methods", "recipes", "rl", "runs",
-                  "generation", "stopping"},
+                  "generation", "stopping", "versions"},
     # reading and drawing run files, the paper's curves and the report read plain data, never
     # training code, so runs of any age read, plot and report (ANALYSIS: the direction inside)
     "analysis": {"analysis", "errors", "files"},
@@ -31,14 +31,16 @@ ALLOWED = {
 # inside difo_cli.analysis: module -> the analysis modules it may import
 ANALYSIS = {
     "text": set(),
+    "stats": set(),
     "levels": set(),
     "rundata": set(),
     "paper": set(),
     "recipe_keys": set(),
-    "curves": {"levels", "paper", "rundata", "text"},
-    "plots": {"curves"},
+    "curves": {"levels", "paper", "rundata", "stats", "text"},
     "comparison": {"curves", "levels", "paper", "recipe_keys", "rundata", "text"},
-    "report": {"comparison", "curves", "levels", "paper", "plots", "rundata", "text"},
+    "claims": {"comparison", "curves", "stats", "text"},
+    "plots": {"claims", "curves", "stats"},
+    "report": {"claims", "comparison", "curves", "levels", "paper", "plots", "rundata", "stats", "text"},
 }
 # Third-party packages that train, simulate or validate recipes: the analysis package imports none
 # of them, not even inside a function (its modules are imported without them in a fresh process

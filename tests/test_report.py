@@ -531,3 +531,39 @@ def test_the_index_puts_difo_against_each_baseline_at_the_same_budget(tmp_path: 
     assert "| gaifo | pointmaze @ 200k | 0.81 [" in index and "| 1.00 [1.00, 1.00] |" in index
     assert "waifo" not in index.split("## DIFO against the baselines")[1].split("**DIFO against")[0]
     assert (out / "aggregate.png").is_file()
+
+
+def test_plot_splits_runs_by_recipe_content_and_says_what_it_leaves_out(tmp_path: Path) -> None:
+    """Two variants of one recipe name are two curves, as in the report (not one curve of two
+    of the runs); a failed run left out is said; a run given twice counts once, and is said,
+    and so does a report's."""
+    for seed in (0, 1):
+        for rate, lr in ((0.2, 1e-4), (0.4, 1e-3)):
+            run = write_run(tmp_path, "drawer", "difo", seed, [rate] * 10, every=20000)
+            recipe = yaml.safe_load((run / "recipe.yaml").read_text())
+            recipe["method"]["disc_lr"] = lr
+            (run / "recipe.yaml").write_text(yaml.safe_dump(recipe))
+    failed = write_run(tmp_path, "drawer", "difo", 2, [0.9] * 10, every=20000, status="failed")
+    (tmp_path / "elsewhere").mkdir()
+    result = CliRunner().invoke(app, ["plot", str(tmp_path), str(failed), "--out",
+                                      str(tmp_path / "p" / "c")], env={"COLUMNS": "250"})
+    said = " ".join(result.output.split())
+    assert result.exit_code == 0, said
+    rows = list(csv.DictReader((tmp_path / "p" / "c.csv").open()))
+    assert sorted((r["curve"], r["seeds"]) for r in rows) == [
+        ("difo method.disc_lr=0.0001", "2"), ("difo method.disc_lr=0.001", "2")]
+    assert f"left out: {failed} (failed: failed)" in said
+    assert f"note: {failed} is given twice; it counts once" in said
+    out = tmp_path / "report"
+    code, reported = invoke("report", str(tmp_path), str(failed), "--out", str(out))
+    assert code == 0 and f"note: {failed} is given twice; it counts once" in reported
+    assert "## Notes on the inputs" in (out / "index.md").read_text()
+
+
+def test_a_run_without_metrics_and_a_report_that_compares_nothing_say_so(tmp_path: Path) -> None:
+    run = write_run(tmp_path, "pointmaze", "difo", 0, [0.5] * 100, demos=60)
+    (run / "metrics.jsonl").unlink()
+    out = tmp_path / "report"
+    code, said = invoke("report", str(tmp_path), "--out", str(out))
+    assert code == 0 and "note: no row is compared with the paper (0 rows; 1 runs left out" in said
+    assert "left out, no metrics.jsonl" in (out / "pointmaze.md").read_text()

@@ -151,6 +151,8 @@ def read_entries(runs: list[RunFiles]) -> list[Entry]:
             continue
         left_out = "" if status in ("finished", "running", "stopped") else (
             "failed" if status == "failed" else f"status '{status}'")
+        if not left_out and not (run.path / "metrics.jsonl").is_file():
+            left_out = "no metrics.jsonl (a copy without it, or a run stopped before its first row)"
         entries.append(Entry(run, status, left_out))
     return entries
 

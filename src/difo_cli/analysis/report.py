@@ -280,7 +280,7 @@ def _claims(rows: list[Row]) -> tuple[list[str], list[Aggregate]]:
 
 
 def _index(pages: dict[str, list[Row]], unread: list[Entry], out: Path, command: str,
-           claims_lines: list[str]) -> str:
+           claims_lines: list[str], notes: list[str]) -> str:
     lines = [MARKER, "# Reproduction report: our runs against the paper's curves", "",
              f"Made by `{command}` from the run files alone (`recipe.yaml`, `meta.json`, `metrics.jsonl`, "
              f"`eval.csv`). Each task's page has the figure, the table, the levels, the departures and the "
@@ -293,17 +293,27 @@ def _index(pages: dict[str, list[Row]], unread: list[Entry], out: Path, command:
         body.append([f"[{task}]({task}.md)", verdicts, reached, seeds])
     lines += [*_table(("task", "verdict (per recipe)", "budget reached", "seeds"), body), "", RULE, "",
               QUALIFIER_RULES, "", "## DIFO against the baselines, at the same budget", "", *claims_lines]
+    if notes:
+        lines += ["## Notes on the inputs", "", *(f"- {_cell(n)}" for n in notes), ""]
     if unread:
         lines += ["## Runs that could not be read", "",
                   *(f"- {_link(e.run.path, out, e.run.path.name)}: {e.left_out}" for e in unread), ""]
     return "\n".join(lines) + "\n"
 
 
-def build_report(paths: list[Path], out: Path, command: str) -> tuple[dict[str, bytes], list[Row]]:
-    """Every file of the report (name → bytes) for the runs found under ``paths``, and its rows;
-    links in the pages are relative to ``out``."""
-    runs = list({run.path.resolve(): run for p in paths for run in find_runs(p)}.values())
-    entries = read_entries(runs)
+def build_report(paths: list[Path], out: Path, command: str
+                 ) -> tuple[dict[str, bytes], list[Row], list[str]]:
+    """Every file of the report (name → bytes) for the runs found under ``paths``, its rows, and
+    what to say about its inputs (a run given twice, nothing compared); links in the pages are
+    relative to ``out``."""
+    found: dict[Path, RunFiles] = {}
+    notes = []
+    for path in paths:
+        for run in find_runs(path):
+            if run.path.resolve() in found:
+                notes.append(f"{run.path} is given twice; it counts once")
+            found[run.path.resolve()] = run
+    entries = read_entries(list(found.values()))
     groups, superseded = group_runs(entries)
     left = [e for e in entries if e.left_out] + superseded
     roots = [p for p in paths if p.is_dir()]
@@ -355,10 +365,14 @@ def build_report(paths: list[Path], out: Path, command: str) -> tuple[dict[str, 
         fig = aggregates_figure(summary)
         out_files[AGGREGATE_FIGURE] = figure_bytes(fig, "png")
         plt.close(fig)
+    compared = sum(r.band is not None for r in all_rows)
+    if not compared:
+        notes.append(f"no row is compared with the paper ({len(all_rows)} rows; {len(left)} runs left out, "
+                     "each with its reason on its task's page)")
     out_files[INDEX] = _index({t: rows_of.get(t, []) for t in tasks}, unread, out, command,
-                              claims_lines).encode()
+                              claims_lines, notes).encode()
     out_files[CSV_FILE] = _csv(all_rows).encode()
-    return out_files, all_rows
+    return out_files, all_rows, notes
 
 
 def check_folder(out: Path) -> None:

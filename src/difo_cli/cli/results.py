@@ -4,17 +4,19 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from difo_cli.analysis.rundata import find_runs
 from difo_cli.analysis.text import success_or_return
 from difo_cli.cli.render import console, print_problem, print_results, print_table, table
-from difo_cli.errors import DifoError
+from difo_cli.errors import DifoError, RunError
 
 if TYPE_CHECKING:
     from difo_cli.analysis.curves import Metric, Source
     from difo_cli.analysis.levels import Levels
+    from difo_cli.analysis.rundata import RunFiles
     from difo_cli.recipes import Recipe
     from difo_cli.runs import RunDir
 
@@ -99,15 +101,36 @@ def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label
     ``levels.yaml`` in a folder given (and the paper's curves with ``paper``); writes the figure
     and its summary table beside ``out``."""
     from difo_cli.analysis import levels as reference
+    from difo_cli.analysis.comparison import group_runs, read_entries
     from difo_cli.analysis.curves import collect_curves, paper_of, summary_table
     from difo_cli.analysis.plots import plot_learning_curves
-    from difo_cli.analysis.rundata import find_runs
     from difo_cli.files import atomic_write_bytes
 
     paths = _paths(patterns)
-    runs = {run.path.resolve(): run for p in paths for run in find_runs(p)}
+    runs = _unique_runs(paths)
     from_files, files = reference.beside([p for p in paths if p.is_dir()])
-    curves = collect_curves(list(runs.values()), metric, panels, label, curve, from_files.then(levels))
+    if label is None and panels == "task":  # a curve per recipe as it ran, as the report's rows
+        entries = read_entries(list(runs.values()))
+        groups, superseded = group_runs(entries)
+        for entry in [e for e in entries if e.left_out] + superseded:
+            console.print(f"left out: {entry.run.path} ({entry.status}: {entry.left_out})",
+                          highlight=False, soft_wrap=True)
+        if not groups:
+            raise DifoError("none of the runs can be drawn (each is left out above); plot finished, "
+                            "stopped or running runs")
+        curves = []
+        for group in groups:
+            try:
+                found = collect_curves(group.runs, metric, panels, None, curve, from_files.then(levels))
+            except RunError as err:
+                console.print(f"left out: {group.label} of {group.task} ({err})", highlight=False,
+                              soft_wrap=True)
+                continue
+            curves += [dataclasses.replace(c, label=group.label) for c in found]
+        if not curves:
+            raise DifoError("none of the runs has a point to draw yet; plot later")
+    else:
+        curves = collect_curves(list(runs.values()), metric, panels, label, curve, from_files.then(levels))
     titles = plot_learning_curves(curves, out, "" if panels == "task" else f"{panels} = ", paper)
     markdown, table_csv = summary_table(curves)
     atomic_write_bytes(out.with_suffix(".md"), markdown.encode())
@@ -132,13 +155,27 @@ def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label
     console.print(f"{len(runs)} runs, panels: {', '.join(titles)} → {out}.png, .pdf, .md, .csv")
 
 
+def _unique_runs(paths: list[Path]) -> dict[Path, RunFiles]:
+    """The runs under ``paths``, each once: one named twice (two patterns, or a run and its
+    folder) is said, not counted twice."""
+    runs: dict[Path, RunFiles] = {}
+    for path in paths:
+        for run in find_runs(path):
+            where = run.path.resolve()
+            if where in runs:
+                console.print(f"note: {run.path} is given twice; it counts once", highlight=False,
+                              soft_wrap=True)
+            runs[where] = run
+    return runs
+
+
 def copy_run_results(patterns: list[str], to: Path) -> None:
     """Copy the small files of every run the patterns name under ``to`` (``docs/results``), each
     run's copy replacing its earlier one; checked whole before the first is copied."""
     from difo_cli.analysis.comparison import TASK_NAME
     from difo_cli.runs import RESULT_FILES, copy_results
 
-    found = list({run.path.resolve(): run for p in _paths(patterns) for run in find_runs(p)}.values())
+    found = list(_unique_runs(_paths(patterns)).values())
     for run in found:
         recipe = run.recipe_data()
         for key in ("task", "name"):
@@ -162,8 +199,10 @@ def report_runs(patterns: list[str], out: Path, command: str) -> None:
     from difo_cli.analysis.report import INDEX, build_report, check_folder, write_report
 
     check_folder(out)  # refused before any run is read
-    files, rows = build_report(_paths(patterns), out, command)
+    files, rows, notes = build_report(_paths(patterns), out, command)
     write_report(out, files)
+    for note in notes:
+        console.print(f"note: {note}", highlight=False, soft_wrap=True)
     for row in rows:
         verdict = row.outcome + (f" ({row.note})" if row.note and row.outcome != "no paper curve" else "")
         console.print(f"{row.task} / {row.curve.label}: {verdict}", highlight=False, soft_wrap=True)
