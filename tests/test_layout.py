@@ -36,7 +36,7 @@ ANALYSIS = {
     "rundata": set(),
     "paper": set(),
     "recipe_keys": set(),
-    "curves": {"levels", "paper", "rundata", "stats", "text"},
+    "curves": {"levels", "paper", "recipe_keys", "rundata", "stats", "text"},
     "comparison": {"curves", "levels", "paper", "recipe_keys", "rundata", "text"},
     "claims": {"comparison", "curves", "stats", "text"},
     "plots": {"claims", "curves", "stats"},

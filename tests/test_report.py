@@ -567,3 +567,35 @@ def test_a_run_without_metrics_and_a_report_that_compares_nothing_say_so(tmp_pat
     code, said = invoke("report", str(tmp_path), "--out", str(out))
     assert code == 0 and "note: no row is compared with the paper (0 rows; 1 runs left out" in said
     assert "left out, no metrics.jsonl" in (out / "pointmaze.md").read_text()
+
+
+@pytest.mark.parametrize(("task", "changes", "source"), [
+    ("pointmaze", {"bce_weight": 0.001}, "Fig. 7, PointMaze, 1:0.001"),
+    ("pointmaze", {"bce_weight": 0.1}, "Fig. 3, PointMaze"),  # the default: Fig. 3's runs
+    ("pointmaze", {"n_reward_samples": 5}, "Fig. 8, PointMaze, n=5"),
+    ("pointmaze", {"mse_on_agent": True}, "Fig. 9, PointMaze, L_MSE w/ agent data"),
+    ("antmaze-noisy", {}, "Fig. 10, AntMaze, Stochastic"),
+])
+def test_an_ablation_run_is_compared_with_its_curve(tmp_path: Path, task: str, changes: dict[str, Any],
+                                                    source: str) -> None:
+    run = write_run(tmp_path, task, "difo", 0, [0.5] * 100, demos=100 if "antmaze" in task else 60)
+    recipe = yaml.safe_load((run / "recipe.yaml").read_text())
+    recipe["method"].update({"mse_weight": 1.0, "bce_weight": 0.1, "n_reward_samples": 1,
+                             "mse_on_agent": False, **changes})
+    (run / "recipe.yaml").write_text(yaml.safe_dump(recipe))
+    out = tmp_path / "report"
+    assert invoke("report", str(tmp_path), "--out", str(out))[0] == 0
+    (row,) = report_rows(out).values()
+    assert row["paper"] == source and row["verdict"] in ("inside", "above", "below")
+
+
+def test_the_ablation_curves_ship_with_their_variants_mapped_to_recipe_keys() -> None:
+    from difo_cli.analysis import paper
+
+    found = {(c.figure, c.task, c.variant) for c in paper.ablation_curves()}
+    assert len(found) == 38  # 49 curves read, less the 11 Expert lines
+    figures = paper.spec()["ablations"]["figures"]
+    for figure, _, variant in found:
+        assert variant in figures[figure]["variants"], (figure, variant)
+    assert ("loss_ratio", "walker", "lambda_MSE:lambda_BCE=1:0.001") in found
+    assert ("stochastic", "antmaze-noisy", "Stochastic") in found

@@ -30,6 +30,7 @@ import numpy as np
 
 from difo_cli.analysis import paper
 from difo_cli.analysis.levels import Levels
+from difo_cli.analysis.recipe_keys import flat_keys
 from difo_cli.analysis.rundata import RunFiles
 from difo_cli.analysis.stats import seed_std
 from difo_cli.analysis.text import mean_std, metric_text
@@ -72,6 +73,7 @@ class Curve:
     source: str = "eval"
     fallback: bool = False
     identity: Identity = (None, None, None)
+    keys: tuple[tuple[str, str], ...] = ()  # the recipe keys (JSON text) all its runs share
 
     @property
     def task(self) -> str | None:
@@ -159,11 +161,19 @@ def _common(runs: list[RunFiles]) -> Identity:
     return tuple(v[0] if len(set(v)) == 1 else None for v in zip(*found, strict=True))  # type: ignore[return-value]
 
 
+def _shared_keys(runs: list[RunFiles]) -> tuple[tuple[str, str], ...]:
+    """The flat recipe keys every run records with the same value."""
+    common = set(flat_keys(runs[0].recipe_data()).items())
+    for run in runs[1:]:
+        common &= set(flat_keys(run.recipe_data()).items())
+    return tuple(sorted(common))
+
+
 def paper_of(curve: Curve) -> paper.Match:
     """The paper's curve for ``curve`` (its task, method and number of demos), or why none."""
     if curve.task is None or curve.method is None:
         return paper.Match(None, f"no paper curve for {curve.label}: its runs differ in task or method")
-    match = paper.find(curve.task, curve.method, curve.demos)
+    match = paper.find(curve.task, curve.method, curve.demos, dict(curve.keys))
     if match.curve is not None and match.curve.metric != curve.metric:
         return paper.Match(None, f"no paper curve for {curve.label}'s {curve.metric}: the paper draws "
                                  f"{curve.task}'s {match.curve.metric}")
@@ -240,6 +250,7 @@ def collect_curves(runs: Sequence[HasPath], metric: Metric = "auto", panel_key: 
             finals=np.array([v[-1] for _, v in per_seed]), bests=np.array([np.max(v) for _, v in per_seed]),
             levels=_levels(panel, chosen, _expert_level(members[0][0], chosen), levels or Levels()),
             source=source, fallback=source != curve, identity=_common([m[0] for m in members]),
+            keys=_shared_keys([m[0] for m in members]),
         ))
     if not curves:
         if curve == "eval":

@@ -12,6 +12,8 @@ from __future__ import annotations
 import csv
 import functools
 import io
+import json
+import math
 from dataclasses import dataclass
 from importlib import resources
 from typing import Any, Literal
@@ -90,6 +92,7 @@ class PaperCurve:
     flat: bool
     first_logged: float  # the panel's first logged env step (the x = 0 vertex is drawn, not data)
     interval: float  # env steps between two of the panel's logged points
+    variant: str = ""  # an ablation figure's curve: its legend entry (``n=5``)
 
     @property
     def last_step(self) -> float:
@@ -97,9 +100,12 @@ class PaperCurve:
 
     @property
     def source(self) -> str:
-        """``Fig. 3, AntMaze, DIFO`` style: where in the paper this curve is."""
+        """``Fig. 3, AntMaze`` style (an ablation's: ``Fig. 8, PointMaze, n=5``): where in the
+        paper this curve is."""
         panel = spec()["panels"][self.panel]
-        return f"{spec()['figures'][self.figure]['title'].split(' (')[0]}, {panel['title']}"
+        figures = {**spec()["figures"], **spec()["ablations"]["figures"]}
+        where = f"{figures[self.figure]['title'].split(' (')[0]}, {panel['title']}"
+        return where + (f", {self.variant.removeprefix('lambda_MSE:lambda_BCE=')}" if self.variant else "")
 
     def reaches(self, step: float) -> bool:
         """Whether the curve covers ``step`` without extrapolating (a flat line covers any step)."""
@@ -136,12 +142,16 @@ class Match:
     note: str = ""
 
 
+def _vertex(row: dict[str, str]) -> tuple[float, float, float, float]:
+    """A plotted vertex of a curve CSV: env steps, mean, band low, band high."""
+    return float(row["env_steps"]), float(row["mean"]), float(row["band_low"]), float(row["band_high"])
+
+
 def _read(figure: str, file: str) -> list[PaperCurve]:
     panels, methods, flat = spec()["panels"], spec()["methods"], set(spec()["flat"])
     rows: dict[tuple[str, str], list[tuple[float, float, float, float]]] = {}
     for row in csv.DictReader(io.StringIO(_data(file))):
-        rows.setdefault((row["task"], row["method"]), []).append(
-            (float(row["env_steps"]), float(row["mean"]), float(row["band_low"]), float(row["band_high"])))
+        rows.setdefault((row["task"], row["method"]), []).append(_vertex(row))
     data_of = {key: np.array(sorted(points)) for key, points in rows.items()}
     # The panel's first logged point and logging interval, from its DIFO curve's vertices past
     # x = 0 (other curves collapse straight stretches into fewer vertices: Kitchen's GAIfO is one
@@ -169,9 +179,66 @@ def curves() -> tuple[PaperCurve, ...]:
     return tuple(c for figure, info in spec()["figures"].items() for c in _read(figure, info["file"]))
 
 
-def find(task: str, method: str, demos: int | None) -> Match:
+@functools.cache
+def ablation_curves() -> tuple[PaperCurve, ...]:
+    """Every curve of the ablation figures (Expert lines aside), each with its own first logged
+    point and interval, on the task its variant ran (the stochastic AntMaze: antmaze-noisy)."""
+    info = spec()["ablations"]
+    panels = spec()["panels"]
+    rows: dict[tuple[str, str, str], list[tuple[float, float, float, float]]] = {}
+    for row in csv.DictReader(io.StringIO(_data(info["file"]))):
+        if row["variant"] != "Expert":
+            rows.setdefault((row["figure"], row["task"], row["variant"]), []).append(_vertex(row))
+    found = []
+    for (figure, panel, variant), points in rows.items():
+        data = np.array(sorted(points))
+        logged = data[data[:, 0] > 0, 0]
+        scale = 0.01 if panels[panel]["metric"] == "success" else 1.0
+        task = info["figures"][figure]["variants"][variant].get("task", panels[panel]["task"])
+        found.append(PaperCurve(
+            task=task, method="difo", panel=panel, figure=figure, demos=int(panels[panel]["demos"]),
+            metric=panels[panel]["metric"], steps=data[:, 0], mean=data[:, 1] * scale,
+            low=data[:, 2] * scale, high=data[:, 3] * scale, flat=False, first_logged=float(logged[0]),
+            interval=float(np.median(np.diff(logged))), variant=variant))
+    return tuple(found)
+
+
+def _holds(keys: dict[str, str], key: str, wanted: Any) -> bool:
+    """Whether the flat recipe ``keys`` (JSON text) hold ``wanted`` at ``key`` (numbers equal
+    to float precision)."""
+    if key not in keys:
+        return False
+    value = json.loads(keys[key])
+    if isinstance(wanted, bool) or isinstance(value, bool):
+        return value is wanted
+    if isinstance(wanted, int | float) and isinstance(value, int | float):
+        return math.isclose(value, wanted, rel_tol=1e-9, abs_tol=1e-12)
+    return bool(value == wanted)
+
+
+def ablation(task: str, method: str, keys: dict[str, str]) -> PaperCurve | None:
+    """The ablation curve a DIFO run on ``task`` with recipe ``keys`` was run as: a variant whose
+    every key the recipe holds and that is not its panel's default (at the default the run is
+    Fig. 3's)."""
+    if method != "difo":
+        return None
+    figures = spec()["ablations"]["figures"]
+    for curve in ablation_curves():
+        variants = figures[curve.figure]["variants"]
+        if curve.task != task or curve.variant == figures[curve.figure]["default"].get(curve.panel):
+            continue
+        if all(_holds(keys, k, v) for k, v in variants[curve.variant].items() if k != "task"):
+            return curve
+    return None
+
+
+def find(task: str, method: str, demos: int | None, keys: dict[str, str] | None = None) -> Match:
     """The paper's curve of ``method`` on ``task`` with ``demos`` demonstrations (Fig. 3 where it
-    has that count, else Fig. 4); ``demos`` None takes the paper's main count."""
+    has that count, else Fig. 4); ``demos`` None takes the paper's main count. With the runs'
+    recipe ``keys``, a DIFO run of an ablation's variant gets that variant's curve."""
+    found = ablation(task, method, keys or {})
+    if found is not None:
+        return Match(found)
     missing = spec()["no_curve"]
     if task in missing["tasks"]:
         return Match(None, f"no paper curve for {task}: {missing['tasks'][task]}")

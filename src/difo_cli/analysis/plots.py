@@ -128,8 +128,9 @@ def _draw_paper(ax: Axes, mine: list[Curve], colours: list[str]) -> tuple[int, l
         if c.metric == "success":
             low, high = np.clip(low, 0, 1), np.clip(high, 0, 1)
         if len(x):
+            seeds = "seeds not stated" if match.variant else "5 seeds"
             ax.plot(x, mean, color=colour, ls="--", lw=1, alpha=0.7,
-                    label=f"paper {match.method} ({match.source}, 5 seeds)")
+                    label=f"paper {match.method} ({match.source}, {seeds})")
             ax.fill_between(x, low, high, color=colour, alpha=0.1, lw=0)
             ys += [float(low.min()), float(high.max())]
     return len(furthest), ys
