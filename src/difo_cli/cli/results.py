@@ -76,7 +76,8 @@ def evaluate_runs(run_dir: Path, episodes: int, checkpoint: str, deterministic: 
               if checkpoint == "best" else " (end of training)")
     actions = "deterministic" if deterministic else "stochastic"
     console.print(f"checkpoint '{checkpoint}'{chosen}; {actions} actions; "
-                  f"{episodes} episodes per run, env seed {seed}", highlight=False, soft_wrap=True)
+                  f"{episodes} episodes per run, env seed {seed}", highlight=False, markup=False,
+                  soft_wrap=True)
     results = []
     for run in found:
         result = evaluate_run(run, episodes, checkpoint, deterministic, seed)
@@ -114,7 +115,7 @@ def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label
         groups, superseded = group_runs(entries)
         for entry in [e for e in entries if e.left_out] + superseded:
             console.print(f"left out: {entry.run.path} ({entry.status}: {entry.left_out})",
-                          highlight=False, soft_wrap=True)
+                          highlight=False, markup=False, soft_wrap=True)
         if not groups:
             raise DifoError("none of the runs can be drawn (each is left out above); plot finished, "
                             "stopped or running runs")
@@ -124,7 +125,7 @@ def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label
                 found = collect_curves(group.runs, metric, panels, None, curve, from_files.then(levels))
             except RunError as err:
                 console.print(f"left out: {group.label} of {group.task} ({err})", highlight=False,
-                              soft_wrap=True)
+                              markup=False, soft_wrap=True)
                 continue
             curves += [dataclasses.replace(c, label=group.label) for c in found]
         if not curves:
@@ -140,18 +141,18 @@ def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label
                   "training episodes, the paper's curves)" if curve == "train" else
                   "eval.csv (deterministic evaluation episodes on a separate env)")
                   + "; best = oracle: the maximum over time of the ground-truth metric",
-                  highlight=False, soft_wrap=True)
+                  highlight=False, markup=False, soft_wrap=True)
     for c in curves:
         if c.fallback:
             console.print(f"note: {c.panel} / {c.label} has no training episodes (BC trains on "
                           "batches): drawn from eval.csv, marked in the legend and table",
-                          highlight=False, soft_wrap=True)
+                          highlight=False, markup=False, soft_wrap=True)
     for path in files:
-        console.print(f"levels from {path}", highlight=False, soft_wrap=True)
+        console.print(f"levels from {path}", highlight=False, markup=False, soft_wrap=True)
     for c in curves if paper else []:
         match = paper_of(c)
         console.print(f"{c.panel} / {c.label}: " + (f"the paper's curve from {match.curve.source}"
-                      if match.curve else match.note), highlight=False, soft_wrap=True)
+                      if match.curve else match.note), highlight=False, markup=False, soft_wrap=True)
     console.print(f"{len(runs)} runs, panels: {', '.join(titles)} → {out}.png, .pdf, .md, .csv")
 
 
@@ -164,7 +165,7 @@ def _unique_runs(paths: list[Path]) -> dict[Path, RunFiles]:
             where = run.path.resolve()
             if where in runs:
                 console.print(f"note: {run.path} is given twice; it counts once", highlight=False,
-                              soft_wrap=True)
+                              markup=False, soft_wrap=True)
             runs[where] = run
     return runs
 
@@ -202,10 +203,11 @@ def report_runs(patterns: list[str], out: Path, command: str) -> None:
     files, rows, notes = build_report(_paths(patterns), out, command)
     write_report(out, files)
     for note in notes:
-        console.print(f"note: {note}", highlight=False, soft_wrap=True)
+        console.print(f"note: {note}", highlight=False, markup=False, soft_wrap=True)
     for row in rows:
         verdict = row.outcome + (f" ({row.note})" if row.note and row.outcome != "no paper curve" else "")
-        console.print(f"{row.task} / {row.curve.label}: {verdict}", highlight=False, soft_wrap=True)
+        console.print(f"{row.task} / {row.curve.label}: {verdict}", highlight=False, markup=False,
+                      soft_wrap=True)
     tasks = sorted({row.task for row in rows})
     console.print(f"{len(rows)} rows, {len(tasks)} tasks → {out / INDEX}, a page and a figure per task, "
-                  f"{out / 'report.csv'}", highlight=False, soft_wrap=True)
+                  f"{out / 'report.csv'}", highlight=False, markup=False, soft_wrap=True)
