@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SMOKE
+from conftest import ROOT, SMOKE
 from typer.testing import CliRunner
 
 from difo_cli.cli import app
@@ -29,6 +29,10 @@ def test_collect_train_eval_end_to_end(tmp_path: Path) -> None:
     difo_meta = json.loads(meta["difo"])
     assert difo_meta["command"].startswith("difo collect pointmaze")
     assert difo_meta["measured_success"] >= 0.9 and difo_meta["n_attempted"] >= 50
+    before = {p: p.stat().st_mtime_ns for p in (tmp_path / "data").rglob("*")}
+    code, out = invoke("collect", "pointmaze", "--episodes", "2", "--datasets", data)  # again
+    assert code == 0 and "is there already, checked whole: 2 demos" in " ".join(out.split()), out
+    assert "difo collect pointmaze --force" in out and {p: p.stat().st_mtime_ns for p in before} == before
 
     code, out = invoke("train", str(SMOKE / "pointmaze-difo.yaml"), "--datasets", data, "--runs", runs)
     assert code == 0, out
@@ -50,6 +54,17 @@ def test_collect_train_eval_end_to_end(tmp_path: Path) -> None:
     code, out = invoke("eval", str(run_path), "--episodes", "2", "--checkpoint", "last")
     assert code == 0, out
     assert "success" in out and "evaluation of 'last'" in out
+
+
+def test_the_users_collect_example_as_written_says_what_the_shipped_demos_hold() -> None:
+    """`difo collect fetchpush` in a fresh clone: the demos ship, so it checks them and exits 0
+    with their episodes, measured success, how they were made and how to collect again."""
+    code, out = invoke("collect", "fetchpush", "--datasets", str(ROOT / "datasets"))
+    flat = " ".join(out.split())
+    assert code == 0, out
+    assert "is there already, checked whole: 50 demos (2,500 transitions) of fetchpush" in flat
+    assert "made by `difo collect fetchpush` (seed 0)" in flat and "expert success 100.0% over 50" in flat
+    assert "to collect again: difo collect fetchpush --force" in flat
 
 
 def test_seeds_run_one_after_another_with_summary(datasets_root: Path, tmp_path: Path) -> None:

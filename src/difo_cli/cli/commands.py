@@ -26,7 +26,15 @@ from difo_cli.cli.checks import (
 )
 from difo_cli.cli.options import AddressOpt, DatasetsOpt, JsonOpt, LauncherOpt, RunsOpt, command_line, given
 from difo_cli.cli.progress import expert_training_printer
-from difo_cli.cli.render import console, print_collected, print_json, print_rows, print_table, table
+from difo_cli.cli.render import (
+    console,
+    print_collected,
+    print_existing_demos,
+    print_json,
+    print_rows,
+    print_table,
+    table,
+)
 from difo_cli.errors import DifoError
 
 # MuJoCo tasks render headless (videos, pixel tasks) unless the user chose another backend.
@@ -72,13 +80,19 @@ def collect(
     force: Annotated[bool, typer.Option(help="Overwrite an existing dataset.")] = False,
     datasets: DatasetsOpt = Path("datasets"),
 ) -> None:
-    """Run the task's expert and save its successful episodes as a demo dataset."""
+    """Run the task's expert and save its successful episodes as a demo dataset; where the task's
+    set is there already (the repository ships them), check it and say what it holds."""
     with user_errors():
-        from difo_cli.workflows.collection import collect_demos
+        from difo_cli.workflows.collection import collect_demos, existing_demos
 
         check_task(task)
         check_range("--episodes", episodes, 1, what="the number of demos to keep")
         check_seed("--seed", seed)
+        check_root("--datasets", datasets, write=force)
+        found = None if force else existing_demos(task, datasets)
+        if found is not None:
+            print_existing_demos(*found, task)
+            return
         check_root("--datasets", datasets)
         result, path = collect_demos(task, episodes, seed, force, datasets, command_line(ctx),
                                      expert_training_printer())

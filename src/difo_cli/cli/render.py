@@ -15,6 +15,7 @@ from rich.table import Table
 from difo_cli.analysis.text import mean_std, metric_text
 
 if TYPE_CHECKING:
+    from difo_cli.data import DemoSet
     from difo_cli.envs.collect import CollectResult
     from difo_cli.rl.evaluation import EvalResult
     from difo_cli.runs import RunDir
@@ -96,6 +97,28 @@ def print_results(results: Sequence[tuple[object, RunDir, EvalResult]], title: s
         listing.add_row("mean ± std", mean_std([r.return_mean for *_, r in results], False),
                         mean_std([r.success_rate for *_, r in results], True), "", f"{len(results)} seeds")
     print_table(listing)
+
+
+def print_existing_demos(demos: DemoSet, path: Path, task: str) -> None:
+    """What a task's shipped (or earlier) demo set holds, and how it was made: ``difo collect``
+    finds it there instead of collecting again."""
+    meta = demos.metadata
+    console.print(f"{path} is there already, checked whole: {len(demos.trajectories)} demos "
+                  f"({demos.n_transitions:,} transitions) of {meta.get('task', task)} "
+                  f"({meta.get('env_id', '?')}), {'with' if demos.has_actions else 'without'} actions",
+                  highlight=False, markup=False, soft_wrap=True)
+    episodes = f"over {meta.get('n_attempted', '?')} episodes"
+    if meta.get("measured_success") is not None:
+        measured = f"expert success {meta['measured_success']:.1%} {episodes}"
+    elif meta.get("measured_return") is not None:
+        measured = (f"expert return {meta['measured_return']:.1f} ± "
+                    f"{meta.get('measured_return_std', 0):.1f} {episodes}")
+    else:
+        measured = "no measured expert level recorded"
+    console.print(f"made by `{meta.get('command', '?')}` (seed {meta.get('seed', '?')}) on "
+                  f"{meta.get('created', '?')}: {measured}", highlight=False, markup=False, soft_wrap=True)
+    console.print(f"to collect again: difo collect {task} --force (replaces it), or --datasets DIR for "
+                  "another copy", highlight=False, markup=False, soft_wrap=True)
 
 
 def print_collected(result: CollectResult, path: Path) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from difo_cli import data
+from difo_cli.data import DemoSet
 from difo_cli.envs.collect import (
     TRAINED_EXPERTS,
     CollectResult,
@@ -15,6 +16,7 @@ from difo_cli.envs.collect import (
 from difo_cli.envs.registry import TASKS, get_task, make_env
 from difo_cli.errors import DataError
 from difo_cli.recipes import Recipe
+from difo_cli.workflows.inputs import check_demos_task
 
 
 def collect_demos(
@@ -39,6 +41,18 @@ def collect_demos(
                          env.action_space, force=force, env_spec=env.spec)
         env.close()
     return result, path
+
+
+def existing_demos(task_name: str, datasets_root: Path) -> tuple[DemoSet, Path] | None:
+    """The task's default demo set when it is there, read and checked whole (a damaged one is a
+    DataError naming it); None when it is not."""
+    task = get_task(get_task(task_name).demos_task)
+    path = datasets_root / task.dataset_id
+    if not path.exists():
+        return None
+    demos = data.load_demos(task.dataset_id, datasets_root, task.flatten, hint=task.collect_command)
+    check_demos_task(demos, task.dataset_id, task)
+    return demos, path
 
 
 def train_task_expert(task_name: str, datasets_root: Path,
