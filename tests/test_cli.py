@@ -67,6 +67,28 @@ def test_the_users_collect_example_as_written_says_what_the_shipped_demos_hold()
     assert "to collect again: difo collect fetchpush --force" in flat
 
 
+def test_train_says_its_plan_and_times_it_by_an_earlier_run(datasets_root: Path, tmp_path: Path,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    """The steps per seed before anything trains; the second time, the time they take at the
+    rate the first run went (a plan long enough also says how to shorten it)."""
+    from difo_cli import recipes
+    from difo_cli.cli.training import say_plan
+
+    args = ("--datasets", str(datasets_root), "--runs", str(tmp_path))
+    code, first = invoke("train", str(SMOKE / "sine-difo.yaml"), "--seed", "0", *args)
+    assert code == 0 and "plan: 1 seed × 256 env steps of smoke-sine-difo" in first, first
+    assert "no earlier sine difo run under" in " ".join(first.split())
+    code, second = invoke("train", str(SMOKE / "sine-difo.yaml"), "--seed", "1", *args)
+    assert code == 0 and "an earlier sine difo run went here" in " ".join(second.split()), second
+    long = recipes.load(SMOKE / "sine-difo.yaml", ["budget.env_steps=3000000000"])
+    capsys.readouterr()
+    say_plan(long, 5, 2, tmp_path)
+    said = " ".join(capsys.readouterr().out.split())
+    assert "plan: 5 seeds × 3,000,000,000 env steps of smoke-sine-difo, 2 at a time" in said
+    assert "a seed, ~" in said and "for all 5" in said
+    assert "to shorten it: --set budget.env_steps=N (e.g. 300000000)" in said
+
+
 def test_seeds_run_one_after_another_with_summary(datasets_root: Path, tmp_path: Path) -> None:
     code, out = invoke("train", str(SMOKE / "sine-difo.yaml"), "--seeds", "2", "--jobs", "1",
                        "--datasets", str(datasets_root), "--runs", str(tmp_path))

@@ -145,7 +145,7 @@ def test_a_point_of_the_same_name_must_grow_its_budget(tmp_path: Path) -> None:
 
 
 def test_sweep_status_says_where_each_run_stands_and_what_the_next_sweep_does(tmp_path: Path) -> None:
-    from difo_cli.sweeps import load_spec, plan, recent_rate, status
+    from difo_cli.sweeps import load_spec, plan, status
 
     runs = tmp_path / "runs"
     extra = [*FIXED, "checkpoint.at_fractions=[]"]
@@ -159,7 +159,7 @@ def test_sweep_status_says_where_each_run_stands_and_what_the_next_sweep_does(tm
                     f"  - {{recipe: {SINE}, set: {{budget.env_steps: 384}}}}\nseeds: [0, 1, 2]\n")
     before = sorted(p.stat().st_mtime_ns for p in runs.rglob("*") if p.is_file())
     rows = status(plan(load_spec(path), path, runs, tuple(extra), running_ok=True), runs)
-    rate = recent_rate(done)
+    rate = done.recent_rate()
     assert rate is not None and rate > 0
     assert [(r.point.seed, r.point.recipe.budget.total, r.state, r.progress, r.point.action, r.remaining)
             for r in rows] == [

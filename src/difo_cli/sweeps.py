@@ -332,21 +332,6 @@ class PointStatus:
         return 0 if self.point.action == "skip" else max(0, self.point.recipe.budget.total - self.progress)
 
 
-RECENT_ROWS = 10  # the rate of a run is measured over its last rows
-
-
-def recent_rate(run: RunDir) -> float | None:
-    """Steps per second over the run's last :data:`RECENT_ROWS` metrics rows (wall_s carries
-    over a resume, so a stop does not count), None before it has two."""
-    unit = run.unit()
-    rows = [r for r in run.metrics() if isinstance(r.get("wall_s"), int | float) and unit in r]
-    if len(rows) < 2:
-        return None
-    first, last = rows[-min(len(rows), RECENT_ROWS + 1)], rows[-1]
-    seconds = last["wall_s"] - first["wall_s"]
-    return (last[unit] - first[unit]) / seconds if seconds > 0 else None
-
-
 def status(points: list[SweepPoint], runs_root: Path) -> list[PointStatus]:
     """Each point's state, progress, recent rate and time to its budget; a run not started yet
     takes the rate of another seed of its recipe, else of a run of the same task and method."""
@@ -357,7 +342,7 @@ def status(points: list[SweepPoint], runs_root: Path) -> list[PointStatus]:
     rates: dict[Any, float] = {}
     recipe_of = {pt.recipe.name: pt.recipe for pt in points}
     for (name, _), found in sorted(latest.items()):
-        rate = recent_rate(found)
+        rate = found.recent_rate()
         if rate is not None:
             rates.setdefault(name, rate)
             rates.setdefault((recipe_of[name].task, recipe_of[name].method.name), rate)
@@ -370,7 +355,7 @@ def status(points: list[SweepPoint], runs_root: Path) -> list[PointStatus]:
         state: Any = "pending"
         if run is not None and (pt.action != "extend" or pt.after is None):
             state = run.status() if run.status() in PointStatus.STATES else "pending"
-        rate = recent_rate(run) if run is not None and state != "pending" else None
+        rate = run.recent_rate() if run is not None and state != "pending" else None
         known = rate if rate is not None else rates.get(pt.recipe.name,
                                                         rates.get((pt.recipe.task, pt.recipe.method.name)))
         remaining = 0 if pt.action == "skip" else max(0, pt.recipe.budget.total - progress)

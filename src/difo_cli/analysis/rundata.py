@@ -138,6 +138,17 @@ class RunFiles:
         unit = self.unit()
         return int(max((row.get(unit, 0) for row in [*self.metrics(), *self.evals()]), default=0))
 
+    def recent_rate(self, rows: int = 10) -> float | None:
+        """Steps per second over the run's last ``rows`` metrics rows (wall_s carries over a
+        resume, so a stop does not count); None before it has two."""
+        unit = self.unit()
+        found = [r for r in self.metrics() if isinstance(r.get("wall_s"), int | float) and unit in r]
+        if len(found) < 2:
+            return None
+        first, last = found[-min(len(found), rows + 1)], found[-1]
+        seconds = last["wall_s"] - first["wall_s"]
+        return (last[unit] - first[unit]) / seconds if seconds > 0 else None
+
     def unit(self) -> str:
         """What the run counts (``env_steps`` or ``batches``): the recipe's rule (env steps when
         ``budget.env_steps`` is set, else batches), or, for a recipe without a budget, the

@@ -21,6 +21,14 @@ if TYPE_CHECKING:
     from difo_cli.methods.recording import Progress
 
 
+def duration(seconds: float | None) -> str:
+    """``3 h 05 min``, ``12 min``; ``?`` when unknown."""
+    if seconds is None:
+        return "?"
+    minutes = round(seconds / 60)
+    return f"{minutes // 60} h {minutes % 60:02d} min" if minutes >= 60 else f"{minutes} min"
+
+
 def expert_training_printer() -> Callable[[TrainingProgress], None]:
     """One line per 100k steps of an RL expert's training (it runs for tens of minutes)."""
     shown = [-1]
@@ -69,7 +77,8 @@ class SeedBoard:
 
     def __init__(self, labels: list[str]) -> None:
         self.labels = labels
-        self.rows = [{"state": "queued", "steps": "", "speed": "", "eval": "", "run": ""} for _ in labels]
+        self.rows = [{"state": "queued", "steps": "", "speed": "", "left": "", "eval": "", "run": ""}
+                     for _ in labels]
         self.last_eval: dict[int, object] = {}
 
     def update(self, index: int, report: object) -> str | None:
@@ -82,8 +91,10 @@ class SeedBoard:
             return None
         if not isinstance(report, Progress):
             return None
+        left = (report.total_steps - report.steps) / report.steps_per_s if report.steps_per_s > 0 else None
         row.update(state="running", steps=f"{report.steps:,}/{report.total_steps:,}",
-                   speed=f"{report.steps_per_s:.0f} {report.unit.split()[-1]}/s")
+                   speed=f"{report.steps_per_s:.0f} {report.unit.split()[-1]}/s",
+                   left="" if left is None else duration(left))
         e = report.last_eval
         if e is None:
             return None
@@ -91,10 +102,11 @@ class SeedBoard:
         if self.last_eval.get(index) == e:
             return None
         self.last_eval[index] = e
-        return f"{self.labels[index]} {report.steps:>10,} {report.unit}  eval {row['eval']}"
+        return (f"{self.labels[index]} {report.steps:>10,} {report.unit}  eval {row['eval']}  "
+                f"left {row['left']}")
 
     def table(self) -> Table:
-        board = table("job", "state", "progress", "speed", "last eval", "run")
+        board = table("job", "state", "progress", "speed", "time left", "last eval", "run")
         for label, row in zip(self.labels, self.rows, strict=True):
-            board.add_row(label, row["state"], row["steps"], row["speed"], row["eval"], row["run"])
+            board.add_row(label, *(row[k] for k in ("state", "steps", "speed", "left", "eval", "run")))
         return board

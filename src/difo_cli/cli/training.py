@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import typer
 from rich.live import Live
 
-from difo_cli.cli.progress import SeedBoard, training_bar
+from difo_cli.cli.progress import SeedBoard, duration, training_bar
 from difo_cli.cli.render import console, print_problem, print_results, print_table, table
 
 if TYPE_CHECKING:
@@ -81,6 +81,7 @@ def train_recipe(recipe_path: Path, sets: list[str], seeds: int | None, start_se
         ensure_demos(recipe, where.datasets, where.command)
     check_before_launch([recipe], where.datasets)  # before any progress bar, log or run directory
     workers = min(where.jobs or launch.default_jobs(len(seed_list)), len(seed_list))
+    say_plan(recipe, len(seed_list), workers, where.runs)
     if workers == 1 and where.launcher == "local":
         _train_in_process(recipe, seed_list, where)
         return
@@ -93,6 +94,48 @@ def train_recipe(recipe_path: Path, sets: list[str], seeds: int | None, start_se
         f", {workers} at a time, {threads} torch thread(s) each" if where.launcher == "local" else "")
         + f"; logs in {where.runs / recipe.name / 'logs'}")
     _print_outcomes(_run_jobs(seed_jobs, [f"seed {s}" for s in seed_list], workers, where))
+
+
+LONG_S = 600  # a plan longer than this (or of unknown length and a large budget) says how to shorten it
+LARGE_BUDGET = 100_000
+
+
+def say_plan(recipe: Recipe, n_seeds: int, workers: int, runs_root: Path) -> None:
+    """What is about to run: the steps per seed, and the time they take at the rate an earlier
+    run of the same task and method went here (under the runs root), with how to shorten it."""
+    from difo_cli.analysis.rundata import find_runs
+
+    unit = recipe.budget.unit.replace("_", " ")
+    total = recipe.budget.total
+    console.print(f"plan: {n_seeds} seed{'s' * (n_seeds > 1)} × {total:,} {unit} of {recipe.name}"
+                  + (f", {workers} at a time" if n_seeds > 1 else ""), highlight=False, markup=False,
+                  soft_wrap=True)
+    timed = None
+    if runs_root.is_dir() and any(runs_root.glob("*/*/meta.json")):
+        for run in reversed(sorted(find_runs(runs_root), key=lambda r: str(r.meta().get("started", "")))):
+            data = run.recipe_data()
+            method = data.get("method")
+            if (data.get("task") == recipe.task and isinstance(method, dict)
+                    and method.get("name") == recipe.method.name):
+                rate = run.recent_rate()
+                if rate:
+                    timed = (rate, run.path)
+                    break
+    if timed is not None:
+        rate, path = timed
+        seconds = total / rate
+        rounds = -(-n_seeds // workers)
+        console.print(f"at the {rate:,.0f} {unit}/s an earlier {recipe.task} {recipe.method.name} run went "
+                      f"here ({path}): ~{duration(seconds)} a seed"
+                      + (f", ~{duration(seconds * rounds)} for all {n_seeds}" if n_seeds > 1 else ""),
+                      highlight=False, markup=False, soft_wrap=True)
+    else:
+        console.print(f"no earlier {recipe.task} {recipe.method.name} run under {runs_root} to time it by; "
+                      "the progress shows each seed's speed and time left once it runs", highlight=False,
+                      markup=False, soft_wrap=True)
+    if (timed is not None and total / timed[0] > LONG_S) or (timed is None and total >= LARGE_BUDGET):
+        console.print(f"to shorten it: --set budget.{recipe.budget.unit}=N (e.g. {max(total // 10, 1)})",
+                      highlight=False, markup=False, soft_wrap=True)
 
 
 def _note_other_writers(folder: Path, seed: int, but: Path | None = None) -> None:
@@ -218,26 +261,19 @@ def print_sweep_status(spec_path: Path, sets: list[str], where: Where) -> None:
         listing.add_row(pt.recipe.name, str(pt.seed), row.state,
                         f"{row.progress:,} of {pt.recipe.budget.total:,}",
                         "–" if row.rate is None else f"{row.rate:,.0f}",
-                        _duration(row.eta_s) if row.remaining else "–", _next_action(pt))
+                        duration(row.eta_s) if row.remaining else "–", _next_action(pt))
     print_table(listing)
     states = ("finished", "running", "stopped", "failed", "pending")
     counts = {s: sum(r.state == s for r in rows) for s in states}
     todo = [r for r in rows if r.remaining]
     known = [r.eta_s for r in todo if r.eta_s is not None]
     jobs = where.jobs or launch.default_jobs(max(1, len(todo)))
-    hours = (f": ~{_duration(sum(known))} of runs at their measured rates, "
-             f"~{_duration(sum(known) / jobs)} at {jobs} at a time") if known else ""
+    hours = (f": ~{duration(sum(known))} of runs at their measured rates, "
+             f"~{duration(sum(known) / jobs)} at {jobs} at a time") if known else ""
     console.print(", ".join(f"{n} {s}" for s, n in counts.items() if n) + f" of {len(rows)} points; "
                   f"{sum(r.remaining for r in todo):,} steps to go in {len(todo)} of them" + hours
                   + (f" ({len(todo) - len(known)} without a rate yet)" if len(known) < len(todo) else ""),
                   highlight=False, soft_wrap=True)
-
-
-def _duration(seconds: float | None) -> str:
-    if seconds is None:
-        return "?"
-    minutes = round(seconds / 60)
-    return f"{minutes // 60} h {minutes % 60:02d} min" if minutes >= 60 else f"{minutes} min"
 
 
 def _next_action(pt: SweepPoint) -> str:
