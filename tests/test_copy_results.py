@@ -33,3 +33,6 @@ def test_copies_of_record_hold_the_small_files_and_replace_the_earlier_copy(tmp_
     assert not (copy / "stale.txt").exists()  # the copy is replaced whole
     assert (copy / "metrics.jsonl").read_text().endswith("}\n")  # whole lines only
     assert_refused(["copy-results", str(copy), "--to", str(to)], "is under --to", (tmp_path,))
+    # the user's `difo eval runs/<run>` on such a copy: it says what the copy is and what to do
+    assert_refused(["eval", str(copy)], "a results-only copy", (tmp_path,))
+    assert_refused(["eval", str(copy)], f"`difo plot {copy} --curve eval`", (tmp_path,))

@@ -318,6 +318,13 @@ class RunDir(RunFiles):
         """An existing file of checkpoint ``name`` (best, last, at-<NN>pct), or a RunError saying
         why not and which there are."""
         path = self.checkpoint_dir(name) / filename
+        if not path.is_file() and not (self.path / "checkpoints").exists() and self.evals():
+            host = self.meta().get("host")
+            raise RunError(f"{self.path}: a results-only copy (its {', '.join(RESULT_FILES[:4])}, as "
+                           "`difo copy-results` and docs/results keep them): no weights to evaluate; "
+                           f"evaluate the run where it trained{f' (on {host})' if host else ''}, or read "
+                           f"the evaluations it recorded: `difo plot {self.path} --curve eval` or "
+                           f"`difo report {self.path}`")
         if not path.is_file():
             found = sorted(p.parent.name for p in (self.path / "checkpoints").glob(f"*/{filename}")
                            if p.parent.name != self.RESUME)
