@@ -678,3 +678,18 @@ def test_a_pickled_npz_is_never_unpickled(tmp_path: Path) -> None:
     with pytest.raises(DataError, match="pickled"):
         data.load_demos(str(path), tmp_path, lambda o: o, hint="")
     assert not marker.exists()
+
+
+@pytest.mark.parametrize(("recipe", "task", "culprit"), [
+    ("depo", "drawer", "method depo takes vector states, and task drawer has pixel observations"),
+    ("ot", "carracing", "the authors embed frames with a pretrained DINOv2 from torch hub"),
+])
+def test_a_method_difo_runs_on_vector_states_only_is_refused_on_pixels_before_anything_is_written(
+        tmp_path: Path, recipe: str, task: str, culprit: str) -> None:
+    """DePO and OT ran on the paper's pixel tasks; difo's do not yet: one line saying what difo
+    lacks, exit 2, and no run directory or log (issue 42: they failed inside a seed before)."""
+    args = ["train", str(ROOT / "recipes" / "pointmaze" / f"{recipe}.yaml"), "--set", f"task={task}",
+            "--set", f"demos.dataset=difo/{task}/expert-v0", "--set", "demos.n_trajectories=1",
+            "--datasets", str(ROOT / "datasets"), "--runs", str(tmp_path / "runs"), "--seeds", "2"]
+    assert_refused(args, culprit, (tmp_path,))
+    assert not (tmp_path / "runs").exists()

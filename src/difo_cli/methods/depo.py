@@ -299,10 +299,7 @@ class DePOTrainer(AdversarialTrainer):
     the IDM's, then SAC's update (whose actor steps carry the planner's supervised term)."""
 
     def __init__(self, config: DePOConfig, ctx: TrainContext) -> None:
-        obs = ctx.task.obs_space
-        if obs.is_pixels:
-            raise ValueError(f"depo takes vector observations, not pixels {obs.shape}: its planner "
-                             "would have to generate next frames")
+        obs = ctx.task.obs_space  # vector states: MethodInfo.vector_only is checked before a run starts
         if not isinstance(ctx.rl, SACConfig):
             raise ValueError(f"depo's agent is a SAC variant; rl.algo {ctx.rl.algo} cannot host it")
         normalizer = make_normalizer(obs, ctx.demos.obs_pairs())

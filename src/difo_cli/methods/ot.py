@@ -391,11 +391,7 @@ class OTTrainer(OnlineTrainer):
     def __init__(self, config: OTConfig, ctx: TrainContext) -> None:
         if not isinstance(ctx.rl, SACConfig):
             raise ValueError(f"ot trains SAC, not {ctx.rl.algo}")
-        obs = ctx.task.obs_space
-        if obs.is_pixels:
-            raise ValueError(f"ot takes vector observations only; {ctx.task.name} has pixels (the "
-                             "authors embed frames with a pretrained DINOv2 from torch hub, which "
-                             "cannot be downloaded here)")
+        obs = ctx.task.obs_space  # vector states: MethodInfo.vector_only is checked before a run starts
         normalizer = make_normalizer(obs, ctx.demos.obs_pairs())
         assert isinstance(normalizer, StateNormalizer)
         rewarder = OTRewarder(config, ctx.demos, normalizer, derived_seed(ctx.seed, OT_STREAM), ctx.device)

@@ -56,6 +56,7 @@ class MethodInfo:
     samples_next_states: bool = False
     sampled_reward: bool = False
     checkpoint_classes: Callable[[Any, Any, ObsSpace], AgentClasses] | None = None
+    vector_only: str | None = None  # why difo's version cannot take pixel observations
 
     def trainer(self, config: Any, ctx: TrainContext) -> Trainer:
         """The method's trainer on ``ctx``; a discriminator's normaliser is fitted to the demos."""
@@ -124,6 +125,8 @@ METHODS: dict[str, MethodInfo] = {
         "depo", depo.DePOConfig,
         "GAIfO reward; SAC planner h(s'|s) composed with an inverse dynamics model (Liu et al. 2022)",
         trainer_cls=depo.DePOTrainer, checkpoint_classes=depo.checkpoint_classes,
+        vector_only="its planner h(s'|s) is a Gaussian over state vectors; on pixels it would have to "
+                    "generate next frames, which difo's DePO does not (the paper ran DePO on pixels)",
     ),
     "iq-learn": MethodInfo(
         "iq-learn", iq_learn.IQLearnConfig,
@@ -135,5 +138,7 @@ METHODS: dict[str, MethodInfo] = {
         "entropic OT of each episode's (s, s') to the closest expert trajectory, r = −100·cost "
         "(Papagiannis & Li 2022)",
         trainer_cls=ot.OTTrainer,
+        vector_only="the authors embed frames with a pretrained DINOv2 from torch hub, a download "
+                    "difo does not make (the paper ran OT on pixels)",
     ),
 }

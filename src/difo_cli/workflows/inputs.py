@@ -40,7 +40,13 @@ def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, Demo
 
 
 def check_method_fits_task(recipe: Recipe, task: TaskSpec) -> None:
-    """Method settings that only vector states take (recipes cannot see the task registry)."""
+    """Methods and method settings that only vector states take (recipes cannot see the task
+    registry), refused before anything is written."""
+    why = METHODS[recipe.method.name].vector_only
+    if task.pixels and why is not None:
+        raise RecipeError(f"recipe {recipe.name}: method {recipe.method.name} takes vector states, and "
+                          f"task {task.name} has pixel observations: {why}; choose a vector task or "
+                          "another method")
     kind = state_normalizer_of(recipe.method)
     if task.pixels and kind != "expert-range":
         raise RecipeError(f"recipe {recipe.name}: key 'method.state_normalizer': "
