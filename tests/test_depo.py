@@ -19,14 +19,13 @@ from typer.testing import CliRunner
 from difo_cli import recipes
 from difo_cli.cli import app
 from difo_cli.data import ObsPairs
-from difo_cli.envs.registry import get_task
 from difo_cli.envs.sine import MAX_STEP, SineEnv, expert_curve
 from difo_cli.errors import RecipeError
 from difo_cli.methods.base import StateNormalizer
-from difo_cli.methods.context import ResumePoint, TrainContext
-from difo_cli.methods.depo import DePOConfig, DePOPolicy, DePOTrainer, idm_loss, planner_loss
+from difo_cli.methods.context import ResumePoint
+from difo_cli.methods.depo import DePOPolicy, DePOTrainer, idm_loss, planner_loss
 from difo_cli.methods.recording import EVAL_STREAM, RESUME_STREAM
-from difo_cli.rl.agents import SACConfig, derived_seed
+from difo_cli.rl.agents import derived_seed
 from difo_cli.runs import RunDir
 from difo_cli.workflows import training
 from difo_cli.workflows.evaluation import load_policy
@@ -214,12 +213,8 @@ def test_the_env_reward_never_reaches_the_learner(datasets_root: Path,
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
 
 
-def test_depo_refuses_pixels_and_non_sac_backends(datasets_root: Path) -> None:
-    recipe = recipes.load(SMOKE / "sine-depo.yaml")
-    _, demos = load_task_demos(recipe, datasets_root)
-    ctx = TrainContext(get_task("drawer"), demos, SACConfig(), 0, "cpu", training.schedule_of(recipe))
-    with pytest.raises(ValueError, match="vector observations"):
-        DePOTrainer(DePOConfig(), ctx)
+def test_depo_refuses_non_sac_backends() -> None:
+    """(Pixels are refused before a run starts: tests/test_bad_inputs.py.)"""
     with pytest.raises(RecipeError, match="method depo trains with sac"):
         recipes.load(SMOKE / "sine-depo.yaml", ["rl={algo: ppo}"])
 

@@ -20,9 +20,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 from difo_cli import recipes
 from difo_cli.data import DemoSet, Trajectory
 from difo_cli.envs import sine
-from difo_cli.envs.registry import get_task
 from difo_cli.methods.base import StateNormalizer
-from difo_cli.methods.context import Schedule, TrainContext
 from difo_cli.methods.ot import (
     OTSAC,
     OTConfig,
@@ -334,15 +332,6 @@ def test_a_resumed_run_abandons_the_episodes_in_progress() -> None:
     restored.restore(arrays, state)
     assert [len(e) for e in restored.buffer.open] == [0, 0]
     assert all(e.start == 3 for e in restored.buffer.open) and restored.buffer.n_rewarded == 0
-
-
-def test_pixel_tasks_are_refused() -> None:
-    task = get_task("carracing")
-    demos = DemoSet((Trajectory(np.zeros((2, *task.obs_shape), np.uint8)),))
-    schedule = Schedule(64, "env_steps", 64, 64, 1, True, 64, ())
-    ctx = TrainContext(task, demos, SACConfig(), 0, "cpu", schedule)
-    with pytest.raises(ValueError, match="vector observations only"):
-        OTTrainer(OTConfig(), ctx)
 
 
 
