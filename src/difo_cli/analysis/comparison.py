@@ -124,6 +124,7 @@ class Row:
     before_extension: bool = False  # the row of a budget its runs were extended from
     qualifiers: tuple[str, ...] = ()  # why the verdict cannot discriminate (QUALIFIER_RULES)
     full_label: str = ""  # the whole label, where ``curve.label`` is its short form (a letter)
+    partial: str = ""  # what the label ends with when some runs have not finished
 
     @property
     def percent(self) -> bool:
@@ -173,14 +174,18 @@ LABEL_MAX = 40  # a longer row label is shown as a letter, with a key table besi
 
 def short_labels(rows: list[Row]) -> list[Row]:
     """Rows whose label is longer than :data:`LABEL_MAX` get ``<recipe> [a]``, ``[b]``…, in
-    order, their whole label kept in ``full_label``."""
+    order (the method's name where the recipe's is long itself), their whole label kept in
+    ``full_label``."""
     out, n = [], 0
     for row in rows:
-        label = row.curve.label
+        label = row.curve.label.removesuffix(row.partial)
         if len(label) > LABEL_MAX:
-            short = f"{label.split()[0]} [{chr(ord('a') + n % 26)}{n // 26 or ''}]"
+            base = label.split()[0]
+            if len(base) > LABEL_MAX // 2:
+                base = row.curve.method or base[:LABEL_MAX // 2]
+            short = f"{base} [{chr(ord('a') + n % 26)}{n // 26 or ''}]"
             n += 1
-            curve = dataclasses.replace(row.curve, label=short)
+            curve = dataclasses.replace(row.curve, label=short + row.partial)
             row = dataclasses.replace(row, curve=curve, full_label=label)
         out.append(row)
     return out
@@ -288,15 +293,16 @@ def compare(group: Group, levels: Levels, at: int | None = None) -> Row | None:
             return None
         curve = dataclasses.replace(curve, steps=curve.steps[shown], values=curve.values[:, shown])
         label += f" @ {steps_text(at)}, before its extension"
-    elif (partial := partial_label(group.runs)):
-        label += f" ({partial})"
-    curve = dataclasses.replace(curve, label=label)
+    partial = ""
+    if at is None and (unfinished := partial_label(group.runs)):
+        partial = f" ({unfinished})"
+    curve = dataclasses.replace(curve, label=label + partial)
     match = paper_of(curve)
     keep = _window(curve, match)
     reached, window = float(curve.steps[-1]), curve.steps[keep]
     ours = curve.values[:, keep].mean(axis=1)
     row = Row(group.task, curve, group.runs, reached, window, ours, match, None, "no paper curve", match.note,
-              before_extension=at is not None)
+              before_extension=at is not None, partial=partial)
     found = match.curve
     if found is None:
         return row
