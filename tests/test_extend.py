@@ -175,3 +175,19 @@ def test_sweep_status_says_where_each_run_stands_and_what_the_next_sweep_does(tm
     assert "2 finished, 1 stopped, 3 pending of 6 points; 640 steps to go in 4 of them" in " ".join(
         shown.output.split())
     assert sorted(p.stat().st_mtime_ns for p in runs.rglob("*") if p.is_file()) == before  # reads only
+
+
+def test_a_dry_run_plans_around_a_run_another_sweep_is_training(tmp_path: Path) -> None:
+    import os
+    import socket
+
+    runs = tmp_path / "runs"
+    extra = [*FIXED, "checkpoint.at_fractions=[]"]
+    run, _ = training.train(recipes.load(SINE, [*extra, "budget.env_steps=256"]), 0, runs, DATASETS, "pytest")
+    run.update_meta(status="running", host=socket.gethostname(), pid=os.getpid())  # as if a sweep ran it
+    spec = spec_at(tmp_path, 256, 384)
+    shown = CliRunner().invoke(app, ["sweep", str(spec), "--dry-run", "--runs", str(runs),
+                                     *[a for o in extra for a in ("--set", o)]])
+    assert shown.exit_code == 0, shown.output
+    said = " ".join(shown.output.split())
+    assert "4 runs: 3 to run (0 resumed, 2 extended), 1 being trained by another sweep, 0 finished" in said

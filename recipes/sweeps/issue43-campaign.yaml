@@ -10,8 +10,9 @@
 # "The authors' discriminator" is their three settings together (official notes §6): one
 # (t, ε) drawn per label, MinMaxNorm of the states, L_MSE averaged over all rows with the agent
 # rows zeroed (mse_weight 0.5 over expert rows).
-# Rows 4-6 (walker, fetchpush, microwave past take-off) take the default decided after rows 1
-# and 2 and are added then; row 6 extends row 1's first entry.
+# Rows 4-5 (walker, fetchpush past take-off) take the default decided after the A/B of row 2 and
+# go in before row 6 then; row 6 extends row 1's first entry (the authors' arm, decided by row 1)
+# to 2M instead of training it again.
 format_version: 1
 name: issue43-campaign
 recipes:
@@ -45,3 +46,9 @@ recipes:
   - {recipe: ../walker/difo.yaml, set: {budget.env_steps: 300000}, seeds: [0, 1]}
   # 3. CloseDrawer past its take-off, its shipped recipe (the authors' noise and crop).
   - {recipe: ../drawer/difo.yaml, set: {budget.env_steps: 200000}, seeds: [0, 1]}
+  # 6. Kitchen past its take-off: row 1's authors' arm extended to 2M, DIFO-Uncond beside it.
+  - recipe: ../microwave/difo.yaml
+    set: {budget.env_steps: 2000000, method.paired_noise: false,
+          method.state_normalizer: authors-minmax, method.mse_weight: 0.5}
+    seeds: [0, 1]
+  - {recipe: ../microwave/difo-uncond.yaml, set: {budget.env_steps: 2000000}, seeds: [0]}

@@ -231,9 +231,9 @@ def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where) -> 
     spec = load_spec(spec_path)
     if not dry_run:
         check_not_swept(where.runs, [p.recipe.name for p in grid_points(spec, spec_path, tuple(sets))])
-    points = plan(spec, spec_path, where.runs, tuple(sets))
-    todo = [pt for pt in points if pt.action != "skip"]
-    if dry_run:  # a dry run may plan a sweep whose demos are still to be collected
+    points = plan(spec, spec_path, where.runs, tuple(sets), running_ok=dry_run)
+    todo = [pt for pt in points if pt.action not in ("skip", "running")]
+    if dry_run:  # a dry run may plan a sweep whose demos are still to be collected, or that runs
         _print_plan(spec.name, points, todo)
         return
     check_before_launch([pt.recipe for pt in todo], where.datasets)
@@ -294,10 +294,12 @@ def _print_plan(name: str, points: Sequence[SweepPoint], todo: Sequence[SweepPoi
         listing.add_row(pt.recipe.name, str(pt.seed), " ".join(pt.overrides) or "–", pt.action + to + where)
     print_table(listing)
     extended = sum(pt.action == "extend" for pt in todo)
+    running = sum(pt.action == "running" for pt in points)
     console.print(f"{len(points)} runs: {len(todo)} to run "
                   f"({sum(pt.action == 'resume' for pt in todo)} resumed"
                   + (f", {extended} extended" if extended else "") + "), "
-                  f"{len(points) - len(todo)} finished already")
+                  + (f"{running} being trained by another sweep, " if running else "")
+                  + f"{len(points) - len(todo) - running} finished already")
 
 
 def _sweep(points: Sequence[SweepPoint], todo: Sequence[SweepPoint], where: Where) -> None:
