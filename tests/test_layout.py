@@ -151,3 +151,28 @@ def test_no_import_circle_and_no_type_checking_imports_below_the_cli() -> None:
 
     for name in sorted(graph):
         visit(name, ())
+
+
+BACKEND_TYPES = {"SAC", "PPO", "SACConfig", "PPOConfig", "SupervisedPolicyConfig", "BaseAlgorithm",
+                 "OffPolicyAlgorithm", "OnPolicyAlgorithm", "OTSAC", "IQLearnSAC"}
+
+
+def _names(node: ast.AST) -> set[str]:
+    """The class names an isinstance's second argument holds (a name, a tuple, a union)."""
+    return {n.id if isinstance(n, ast.Name) else n.attr for n in ast.walk(node)
+            if isinstance(n, ast.Name | ast.Attribute)}
+
+
+def test_no_module_outside_rl_asks_which_algorithm_an_agent_or_config_is() -> None:
+    """The RL backend has one home (rl/backends.py): elsewhere an agent's or a config's algorithm
+    is asked of its backend, never told apart with isinstance (issue 42)."""
+    found = []
+    for path in sorted(SRC.rglob("*.py")):
+        if path.relative_to(SRC).parts[0] == "rl":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            call = isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+            if (call and node.func.id == "isinstance" and len(node.args) == 2  # type: ignore[attr-defined]
+                    and _names(node.args[1]) & BACKEND_TYPES):  # type: ignore[attr-defined]
+                found.append(f"{path.relative_to(SRC)}:{node.lineno}")
+    assert not found, f"isinstance on an agent or RL config outside rl/: {found}"

@@ -96,6 +96,7 @@ from difo_cli.methods.context import TrainContext
 from difo_cli.methods.gaifo import GaifoConfig, GaifoDiscriminator
 from difo_cli.methods.reward_sources import ReplayRelabelling
 from difo_cli.rl.agents import AgentClasses, SACConfig, derived_seed
+from difo_cli.rl.backends import sac
 from difo_cli.rl.relabel import uniform_indices
 
 PLANNER_STREAM = 17  # derived_seed(seed, PLANNER_STREAM): the planner's expert batches
@@ -300,13 +301,12 @@ class DePOTrainer(AdversarialTrainer):
 
     def __init__(self, config: DePOConfig, ctx: TrainContext) -> None:
         obs = ctx.task.obs_space  # vector states: MethodInfo.vector_only is checked before a run starts
-        if not isinstance(ctx.rl, SACConfig):
-            raise ValueError(f"depo's agent is a SAC variant; rl.algo {ctx.rl.algo} cannot host it")
+        rl = sac(ctx.rl, "depo")
         normalizer = make_normalizer(obs, ctx.demos.obs_pairs())
         if not isinstance(normalizer, StateNormalizer):
             raise TypeError("depo plans in the expert-range state map")
         discriminator = GaifoDiscriminator(config.gaifo(), obs, normalizer)
-        super().__init__(config, ctx, discriminator, agent_classes(config, ctx.rl, normalizer))
+        super().__init__(config, ctx, discriminator, agent_classes(config, rl, normalizer))
         self.config: DePOConfig = config
         if not isinstance(self.source, ReplayRelabelling) or not isinstance(self.agent.policy, DePOPolicy):
             raise TypeError("depo needs SAC with replay relabelling and its own policy")

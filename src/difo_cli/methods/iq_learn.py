@@ -76,7 +76,7 @@ Other departures and choices:
 
 from __future__ import annotations
 
-from typing import Annotated, Any, ClassVar, Literal, Protocol
+from typing import Annotated, Any, ClassVar, Literal, Protocol, cast
 
 import numpy as np
 import torch
@@ -95,6 +95,7 @@ from difo_cli.methods.recording import Recorder
 from difo_cli.methods.resume import replay_state, restore_replay
 from difo_cli.methods.reward_sources import RewardSource
 from difo_cli.rl.agents import AgentClasses, SACConfig, build_agent, make_vec_env
+from difo_cli.rl.backends import sac
 
 
 class IQLearnConfig(MethodSettings):
@@ -306,9 +307,7 @@ class IQLearnSource(RewardSource):
         self.venv = ZeroRewardVecEnv(venv)
         rl = rl.model_copy(update={"lr": config.critic_lr, "ent_coef": config.ent_coef,
                                    "batch_size": config.batch_size})
-        agent = build_agent(rl, self.venv, seed, device, classes=agent_classes())
-        if not isinstance(agent, IQLearnSAC):
-            raise TypeError("IQ-Learn needs its SAC subclass")
+        agent = cast(IQLearnSAC, build_agent(rl, self.venv, seed, device, classes=agent_classes()))
         agent.configure(config, expert)
         self.agent = self.sac = agent
 
@@ -331,17 +330,16 @@ class IQLearnTrainer(OnlineTrainer):
     round adds nothing; the expert sampler and the step statistics go into resume points."""
 
     def __init__(self, config: IQLearnConfig, ctx: TrainContext) -> None:
-        if not isinstance(ctx.rl, SACConfig):
-            raise ValueError(f"iq-learn is a SAC variant; rl.algo {ctx.rl.algo} cannot host it")
+        rl = sac(ctx.rl, "iq-learn")
         self.config = config
         self.expert = ExpertSampler(ctx.demos, config.batch_size, ctx.seed, ctx.device)
         recorder = Recorder(ctx)
         ours = {"lr": config.critic_lr, "ent_coef": config.ent_coef, "batch_size": config.batch_size}
-        replaced = {k: (getattr(ctx.rl, k), v) for k, v in ours.items() if getattr(ctx.rl, k) != v}
+        replaced = {k: (getattr(rl, k), v) for k, v in ours.items() if getattr(rl, k) != v}
         if replaced and ctx.sink is not None:
             ctx.sink.log("iq-learn replaces " + ", ".join(f"rl.{k} {old} by {new}"
                                                          for k, (old, new) in replaced.items()))
-        source = IQLearnSource(make_vec_env(ctx.task, ctx.rl.n_envs, ctx.seed), ctx.rl, config,
+        source = IQLearnSource(make_vec_env(ctx.task, rl.n_envs, ctx.seed), rl, config,
                                self.expert, ctx.seed, ctx.device)
         super().__init__(ctx, recorder, source)
         self.sac: IQLearnSAC = source.sac

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from torch import nn
 
@@ -24,6 +23,7 @@ from difo_cli.methods.recording import RESUME_STREAM, Recorder, mean_or_nan
 from difo_cli.methods.resume import agent_state, restore_agent
 from difo_cli.methods.reward_sources import RewardSource
 from difo_cli.rl.agents import derived_seed
+from difo_cli.rl.backends import backend_of
 from difo_cli.rl.evaluation import EvalResult
 
 
@@ -35,7 +35,7 @@ class OnlineTrainer:
         self.recorder, self.source = recorder, source
         self.agent, self.venv = source.agent, source.venv
         self.resumed = False
-        self.holds_resume_point = isinstance(self.agent, PPO)
+        self.holds_resume_point = backend_of(self.agent).long_rounds
 
     def before_learning(self) -> None:
         """Called once, before the first round of a run that is not resumed."""

@@ -60,7 +60,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
-from typing import Annotated, Any, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal, cast
 
 import numpy as np
 import ot as pot
@@ -79,6 +79,7 @@ from difo_cli.methods.recording import Recorder
 from difo_cli.methods.resume import replay_state, restore_replay
 from difo_cli.methods.reward_sources import RewardSource
 from difo_cli.rl.agents import AgentClasses, SACConfig, build_agent, derived_seed, make_vec_env
+from difo_cli.rl.backends import sac
 
 OT_STREAM = 0x07  # derived_seed(seed, OT_STREAM) seeds the expert-trajectory draws
 
@@ -343,8 +344,9 @@ class OTReward(RewardSource):
     (before SAC's updates), and the round's OT statistics are kept for the metrics row."""
 
     def __init__(self, venv: VecEnv, rl: SACConfig, rewarder: OTRewarder, seed: int, device: str) -> None:
-        agent = build_agent(rl, venv, seed, device, OTReplayBuffer, AgentClasses(sac_class=OTSAC))
-        if not isinstance(agent, OTSAC) or not isinstance(agent.replay_buffer, OTReplayBuffer):
+        classes = AgentClasses(sac_class=OTSAC)
+        agent = cast(OTSAC, build_agent(rl, venv, seed, device, OTReplayBuffer, classes))
+        if not isinstance(agent.replay_buffer, OTReplayBuffer):
             raise TypeError("OT needs its SAC with an OTReplayBuffer")
         self.agent, self.venv, self.rewarder = agent, venv, rewarder
         self.buffer: OTReplayBuffer = agent.replay_buffer
@@ -389,13 +391,12 @@ class OTReward(RewardSource):
 
 class OTTrainer(OnlineTrainer):
     def __init__(self, config: OTConfig, ctx: TrainContext) -> None:
-        if not isinstance(ctx.rl, SACConfig):
-            raise ValueError(f"ot trains SAC, not {ctx.rl.algo}")
+        rl = sac(ctx.rl, "ot")
         obs = ctx.task.obs_space  # vector states: MethodInfo.vector_only is checked before a run starts
         normalizer = make_normalizer(obs, ctx.demos.obs_pairs())
         assert isinstance(normalizer, StateNormalizer)
         rewarder = OTRewarder(config, ctx.demos, normalizer, derived_seed(ctx.seed, OT_STREAM), ctx.device)
-        self.ot_source = OTReward(make_vec_env(ctx.task, ctx.rl.n_envs, ctx.seed), ctx.rl, rewarder,
+        self.ot_source = OTReward(make_vec_env(ctx.task, rl.n_envs, ctx.seed), rl, rewarder,
                                   ctx.seed, ctx.device)
         super().__init__(ctx, Recorder(ctx), self.ot_source)
 

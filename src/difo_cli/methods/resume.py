@@ -17,6 +17,8 @@ import torch
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 
+from difo_cli.rl.backends import backend_of
+
 REPLAY_ARRAYS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
 
 
@@ -44,19 +46,11 @@ def restore_rng(state: dict[str, Any]) -> None:
         torch.cuda.set_rng_state_all(state["cuda"])
 
 
-def _optimizers(agent: SAC | PPO) -> dict[str, torch.optim.Optimizer]:
-    if isinstance(agent, SAC):
-        found = {"actor": agent.actor.optimizer, "critic": agent.critic.optimizer}
-        if agent.ent_coef_optimizer is not None:
-            found["ent_coef"] = agent.ent_coef_optimizer
-        return found
-    return {"policy": agent.policy.optimizer}
-
-
 def agent_state(agent: SAC | PPO) -> dict[str, Any]:
+    backend = backend_of(agent)
     state: dict[str, Any] = {
         "policy": agent.policy.state_dict(),
-        "optimizers": {k: opt.state_dict() for k, opt in _optimizers(agent).items()},
+        "optimizers": {k: opt.state_dict() for k, opt in backend.optimizers(agent).items()},
         "num_timesteps": agent.num_timesteps, "n_updates": agent._n_updates,
         "episode_num": agent._episode_num,
         "ep_info": [{k: int(v) if k == "l" else float(v) for k, v in ep.items()}
@@ -67,18 +61,15 @@ def agent_state(agent: SAC | PPO) -> dict[str, Any]:
         "update_stats": {k: float(v) for k, v in agent.logger.name_to_value.items()
                          if k.startswith("train/")},
     }
-    if isinstance(agent, SAC) and agent.log_ent_coef is not None:
-        state["log_ent_coef"] = agent.log_ent_coef.detach().clone()
-    return state
+    return {**state, **backend.extra_state(agent)}
 
 
 def restore_agent(agent: SAC | PPO, state: dict[str, Any]) -> None:
+    backend = backend_of(agent)
     agent.policy.load_state_dict(state["policy"])
-    for name, opt in _optimizers(agent).items():
+    for name, opt in backend.optimizers(agent).items():
         opt.load_state_dict(state["optimizers"][name])
-    if "log_ent_coef" in state and isinstance(agent, SAC) and agent.log_ent_coef is not None:
-        with torch.no_grad():
-            agent.log_ent_coef.copy_(state["log_ent_coef"])
+    backend.restore_extra(agent, state)
     agent.num_timesteps, agent._n_updates = state["num_timesteps"], state["n_updates"]
     agent._episode_num = state["episode_num"]
     window = agent._stats_window_size

@@ -15,7 +15,7 @@ building the agent it needs and owning its part of a resume point.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
 import torch
@@ -25,6 +25,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from difo_cli.methods.base import Discriminator, FrozenReward
 from difo_cli.methods.resume import replay_state, restore_replay, restore_ring, ring_state
 from difo_cli.rl.agents import AgentClasses, PPOConfig, RLConfig, SACConfig, build_agent
+from difo_cli.rl.backends import BACKENDS, backend_of, online
 from difo_cli.rl.relabel import RelabelingReplayBuffer, RewardFn
 from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv
 
@@ -73,10 +74,11 @@ class ReplayRelabelling(RewardSource):
     def __init__(self, venv: VecEnv, rl: SACConfig, reward: RewardFn, seed: int, device: str,
                  classes: AgentClasses | None = None) -> None:
         agent = build_agent(rl, venv, seed, device, RelabelingReplayBuffer, classes)
-        if not isinstance(agent, SAC) or not isinstance(agent.replay_buffer, RelabelingReplayBuffer):
+        buffer = backend_of(agent).replay(agent)
+        if not isinstance(buffer, RelabelingReplayBuffer):
             raise TypeError("replay relabelling needs SAC with a RelabelingReplayBuffer")
-        self.agent, self.sac, self.venv = agent, agent, venv
-        self.buffer: RelabelingReplayBuffer = agent.replay_buffer
+        self.agent, self.sac, self.venv = agent, cast(SAC, agent), venv
+        self.buffer: RelabelingReplayBuffer = buffer
         self.buffer.reward_fn = reward
         self.agent_transitions = self.buffer
 
@@ -126,13 +128,13 @@ class EnvReward(RewardSource):
         return float("nan"), float("nan")
 
     def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        if not isinstance(self.agent, SAC) or self.agent.replay_buffer is None:
-            return {}, {}
-        return replay_state(self.agent.replay_buffer)
+        replay = backend_of(self.agent).replay(self.agent)
+        return ({}, {}) if replay is None else replay_state(replay)
 
     def restore(self, arrays: dict[str, np.ndarray], state: dict[str, Any]) -> None:
-        if isinstance(self.agent, SAC) and self.agent.replay_buffer is not None:
-            restore_replay(self.agent.replay_buffer, arrays, state)
+        replay = backend_of(self.agent).replay(self.agent)
+        if replay is not None:
+            restore_replay(replay, arrays, state)
 
 
 class FrozenPretrainedReward(RewardSource):
@@ -171,10 +173,9 @@ def reward_source(discriminator: Discriminator, venv: VecEnv, rl: RLConfig, rewa
     """The one place the source is chosen: by the model (frozen or learned) and the backend.
     ``classes`` (a method's own SAC variant or policy) reaches ``build_agent``, which refuses it
     for a backend other than SAC."""
-    if isinstance(discriminator, FrozenReward) and isinstance(rl, SACConfig | PPOConfig):
-        return FrozenPretrainedReward(venv, rl, discriminator, reward, seed, device, classes)
-    if isinstance(rl, SACConfig):
-        return ReplayRelabelling(venv, rl, reward, seed, device, classes)
-    if isinstance(rl, PPOConfig):
-        return CollectionTimeReward(venv, rl, reward, seed, device, classes)
-    raise ValueError(f"adversarial training needs rl.algo sac or ppo, not {rl.algo}")
+    config = online(rl, "adversarial training")
+    if isinstance(discriminator, FrozenReward):
+        return FrozenPretrainedReward(venv, config, discriminator, reward, seed, device, classes)
+    if BACKENDS[config.algo].rewards_at == "replay":
+        return ReplayRelabelling(venv, cast(SACConfig, config), reward, seed, device, classes)
+    return CollectionTimeReward(venv, cast(PPOConfig, config), reward, seed, device, classes)

@@ -16,7 +16,8 @@ from difo_cli.methods.context import TrainContext
 from difo_cli.methods.online import OnlineTrainer
 from difo_cli.methods.recording import Recorder
 from difo_cli.methods.reward_sources import EnvReward
-from difo_cli.rl.agents import PPOConfig, SACConfig, make_vec_env
+from difo_cli.rl.agents import make_vec_env
+from difo_cli.rl.backends import online
 
 
 class TrueRewardConfig(MethodSettings):
@@ -25,8 +26,7 @@ class TrueRewardConfig(MethodSettings):
 
 class TrueRewardTrainer(OnlineTrainer):
     def __init__(self, config: TrueRewardConfig, ctx: TrainContext) -> None:
-        if not isinstance(ctx.rl, SACConfig | PPOConfig):
-            raise ValueError(f"true-reward trains SAC or PPO, not {ctx.rl.algo}")
+        rl = online(ctx.rl, "true-reward")
         recorder = Recorder(ctx)
-        super().__init__(ctx, recorder, EnvReward(make_vec_env(ctx.task, ctx.rl.n_envs, ctx.seed), ctx.rl,
+        super().__init__(ctx, recorder, EnvReward(make_vec_env(ctx.task, rl.n_envs, ctx.seed), rl,
                                                   ctx.seed, ctx.device))

@@ -9,7 +9,8 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from difo_cli.errors import RunError, clip
 from difo_cli.methods.registry import METHODS
-from difo_cli.rl.agents import SACConfig, build_agent, make_vec_env
+from difo_cli.rl.agents import build_agent, make_vec_env
+from difo_cli.rl.backends import for_evaluation
 from difo_cli.rl.evaluation import EvalResult, evaluate
 from difo_cli.runs import RunDir, load_tensors, resolve_device
 from difo_cli.workflows.inputs import task_of
@@ -22,8 +23,7 @@ def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) ->
     weights = run.checkpoint_file(checkpoint, "policy.pt")
     device = resolve_device(recipe.device)
     venv = make_vec_env(task_of(recipe), n_envs, seed)
-    rl = recipe.rl  # evaluation never fills SAC's replay buffer: do not allocate it
-    rl = rl.model_copy(update={"buffer_size": 1}) if isinstance(rl, SACConfig) else rl
+    rl = for_evaluation(recipe.rl)  # e.g. no replay buffer for a policy only evaluated
     state = load_tensors(weights, device)
     if not isinstance(state, dict):
         raise RunError(f"{weights}: not a policy state dict; restore it or train the run again")
