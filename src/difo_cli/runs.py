@@ -128,6 +128,7 @@ class RunDir(RunFiles):
         self._purge_step: int | None = None  # on resume: drop events logged after the resume point
         self._lock: int | None = None  # the descriptor of .lock while this process writes the run
         self._resume_from: Path | None = None  # the resume point chosen by check_resume_point
+        self._parsed: Recipe | None = None  # recipe.yaml validated, once
 
     def _tensorboard(self, step: int, scalars: dict[str, Any]) -> None:
         """The same numbers as TensorBoard events under ``tb/`` (``tensorboard --logdir runs``)."""
@@ -234,13 +235,16 @@ class RunDir(RunFiles):
         return [RunDir(run.path) for run in find_runs(path)]
 
     def recipe(self) -> Recipe:
-        return recipes.load(self.path / "recipe.yaml")
+        """``recipe.yaml`` validated (once: a run's recipe changes only by :meth:`write_recipe`)."""
+        if self._parsed is None:
+            self._parsed = recipes.load(self.path / "recipe.yaml")
+        return self._parsed
 
     def write_recipe(self, recipe: Recipe) -> None:
         """The run's recipe replaced (a finished run extended to a larger budget), seed kept."""
         single = recipe.model_copy(update={"seeds": [self.seed()]})
         atomic_write_text(self.path / "recipe.yaml", recipes.dump(single))
-        self._recipe = None
+        self._recipe, self._parsed = None, None
 
     def seed(self) -> int:
         seed = self.meta().get("seed")

@@ -166,13 +166,14 @@ def _check_shared_names(points: list[GridPoint], spec_path: Path) -> None:
 
 
 def plan(spec: SweepSpec, spec_path: Path, runs_root: Path, extra: tuple[str, ...] = (),
-         running_ok: bool = False) -> list[SweepPoint]:
-    """What the sweep does with each of its runs, from what the runs root holds now. A run that
-    is being trained is an error, unless ``running_ok`` (for ``--status``): then its point is
-    ``running``, and the points after it wait for it as for a run this sweep trains."""
+         running_ok: bool = False, grid: list[GridPoint] | None = None) -> list[SweepPoint]:
+    """What the sweep does with each of its runs, from what the runs root holds now (``grid``:
+    its points, when the caller resolved them already). A run that is being trained is an
+    error, unless ``running_ok`` (for ``--status``): then its point is ``running``, and the
+    points after it wait for it as for a run this sweep trains."""
     out: list[SweepPoint] = []
     chains: dict[tuple[str, int], _Chain] = {}
-    for recipe, overrides, seeds in grid_points(spec, spec_path, extra):
+    for recipe, overrides, seeds in grid if grid is not None else grid_points(spec, spec_path, extra):
         existing = _runs_by_seed(runs_root / recipe.name)
         for seed in seeds:
             chain = chains.get((recipe.name, seed))

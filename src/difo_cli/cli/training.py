@@ -229,16 +229,17 @@ def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where) -> 
     from difo_cli.sweeps import check_not_swept, grid_points, hold, load_spec, plan
 
     spec = load_spec(spec_path)
+    grid = grid_points(spec, spec_path, tuple(sets))  # every recipe resolved once
     if not dry_run:
-        check_not_swept(where.runs, [p.recipe.name for p in grid_points(spec, spec_path, tuple(sets))])
-    points = plan(spec, spec_path, where.runs, tuple(sets), running_ok=dry_run)
+        check_not_swept(where.runs, [p.recipe.name for p in grid])
+    points = plan(spec, spec_path, where.runs, tuple(sets), running_ok=dry_run, grid=grid)
     todo = [pt for pt in points if pt.action not in ("skip", "running")]
     if dry_run:  # a dry run may plan a sweep whose demos are still to be collected, or that runs
         _print_plan(spec.name, points, todo)
         return
     check_before_launch([pt.recipe for pt in todo], where.datasets)
     with hold(where.runs, [pt.recipe.name for pt in points]):  # a second sweep of them is refused
-        points = plan(spec, spec_path, where.runs, tuple(sets))  # as it is, now that no other sweep runs
+        points = plan(spec, spec_path, where.runs, tuple(sets), grid=grid)  # now that no other sweep runs
         todo = [pt for pt in points if pt.action != "skip"]
         _print_plan(spec.name, points, todo)
         if todo:
