@@ -20,6 +20,8 @@ from difo_cli.cli.render import console, print_problem, print_results, print_tab
 
 if TYPE_CHECKING:
     from difo_cli import launch
+    from difo_cli.data import DemoSet
+    from difo_cli.envs.registry import TaskSpec
     from difo_cli.launch import SeedOutcome
     from difo_cli.recipes import Recipe
     from difo_cli.runs import RunDir
@@ -38,19 +40,22 @@ class Where:
     jobs: int | None = None
 
 
-def check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> None:
+def check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> list[tuple[TaskSpec, DemoSet]]:
     """What a worker process would refuse (the device, the demos and their fit with the task),
-    checked here first, so that bad input fails with one line before any log or run is written."""
+    checked here first, so that bad input fails with one line before any log or run is written;
+    returns each recipe's task and demos (loaded once per distinct set), for training here."""
     from difo_cli.runs import resolve_device
     from difo_cli.workflows.inputs import load_task_demos
 
-    seen = set()
+    loaded: dict[tuple[object, ...], tuple[TaskSpec, DemoSet]] = {}
+    found = []
     for recipe in recipe_list:
         key = (recipe.task, recipe.action_noise, recipe.demos, recipe.method.name, recipe.device)
-        if key not in seen:
-            seen.add(key)
+        if key not in loaded:
             resolve_device(recipe.device)
-            load_task_demos(recipe, datasets)
+            loaded[key] = load_task_demos(recipe, datasets)
+        found.append(loaded[key])
+    return found
 
 
 def resume_run(run_dir: Path, datasets: Path, command: str, budget: tuple[str, int] | None = None) -> None:
@@ -79,11 +84,11 @@ def train_recipe(recipe_path: Path, sets: list[str], seeds: int | None, start_se
                  else [seed] if seed is not None else recipe.seeds)
     if collect_missing:
         ensure_demos(recipe, where.datasets, where.command)
-    check_before_launch([recipe], where.datasets)  # before any progress bar, log or run directory
+    (inputs,) = check_before_launch([recipe], where.datasets)  # before any progress bar, log or run
     workers = min(where.jobs or launch.default_jobs(len(seed_list)), len(seed_list))
     say_plan(recipe, len(seed_list), workers, where.runs)
     if workers == 1 and where.launcher == "local":
-        _train_in_process(recipe, seed_list, where)
+        _train_in_process(recipe, seed_list, where, inputs)
         return
     for s in seed_list:
         _note_other_writers(where.runs / recipe.name, s)
@@ -157,7 +162,8 @@ def _noting_other_writers(seed: int) -> Callable[[RunDir], None]:
     return note
 
 
-def _train_in_process(recipe: Recipe, seed_list: list[int], where: Where) -> None:
+def _train_in_process(recipe: Recipe, seed_list: list[int], where: Where,
+                      inputs: tuple[TaskSpec, DemoSet]) -> None:
     from difo_cli.stopping import at_safe_point, requested, stop_on_signals
     from difo_cli.workflows.training import train as train_one
 
@@ -170,7 +176,7 @@ def _train_in_process(recipe: Recipe, seed_list: list[int], where: Where) -> Non
                 raise stop
             with training_bar(f"seed {s}", recipe.budget.total) as show:
                 run, result = train_one(recipe, s, where.runs, where.datasets, where.command, show,
-                                        on_run_created=_noting_other_writers(s))
+                                        on_run_created=_noting_other_writers(s), inputs=inputs)
             console.print(f"seed {s}: {run.path}")
             results.append((s, run, result))
     print_results(results, "final evaluation")

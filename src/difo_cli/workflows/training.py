@@ -117,10 +117,12 @@ def _run_trainer(run: RunDir, learn: Callable[[], EvalResult], trainer: Trainer)
 def train(
     recipe: Recipe, seed: int, runs_root: Path, datasets_root: Path, command: str,
     progress: ProgressFn | None = None, on_run_created: Callable[[RunDir], None] | None = None,
+    inputs: tuple[TaskSpec, DemoSet] | None = None,
 ) -> tuple[RunDir, EvalResult]:
-    """Train ``recipe`` with ``seed`` into a new run directory."""
+    """Train ``recipe`` with ``seed`` into a new run directory; ``inputs``: its task and demos
+    as :func:`load_task_demos` gave them already (one load for every seed of a command)."""
     device = _prepare(recipe)
-    task, demos = load_task_demos(recipe, datasets_root)
+    task, demos = inputs if inputs is not None else load_task_demos(recipe, datasets_root)
     run = RunDir.create(runs_root, recipe, seed, command, device)
     if on_run_created is not None:
         on_run_created(run)
