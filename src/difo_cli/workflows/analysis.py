@@ -8,13 +8,13 @@ import numpy as np
 import torch
 
 from difo_cli.data import DemoSet
-from difo_cli.envs.registry import TaskSpec, get_task
+from difo_cli.envs.registry import TaskSpec
 from difo_cli.errors import RunError, clip
 from difo_cli.files import atomic_save_npz
 from difo_cli.methods.base import Discriminator, NextStateSampler, make_normalizer, state_normalizer_of
 from difo_cli.methods.registry import METHODS
 from difo_cli.runs import RunDir, load_tensors, resolve_device, seed_everything
-from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.inputs import load_task_demos, task_of
 
 
 def generate_from_run(
@@ -29,7 +29,7 @@ def generate_from_run(
     if not METHODS[method].samples_next_states:
         raise RunError(f"{run.path}: method '{method}' has no conditional model of "
                        "s' given s; `difo generate` needs a DIFO run")
-    if get_task(recipe.task).pixels:
+    if task_of(recipe).pixels:
         raise RunError(f"{run.path}: `difo generate` samples vector states; task '{recipe.task}' "
                        "has pixel observations")
     task, demos, model = load_discriminator(run, checkpoint, datasets_root)
@@ -81,7 +81,7 @@ def check_reward_run(run: RunDir, checkpoint: str, datasets_root: Path) -> None:
     """What ``reward_landscape`` needs of a run, checked without computing anything: a 1-D task,
     a method with a learned reward, the checkpoint, and demos that load."""
     recipe = run.recipe()
-    task = get_task(recipe.task)
+    task = task_of(recipe)
     if task.obs_dim != 1:
         raise RunError(f"{run.path}: plot-reward draws 1-D tasks (like sine); task "
                        f"'{task.name}' has {task.obs_label} observations")

@@ -13,10 +13,15 @@ from difo_cli.envs.collect import (
     collect,
     ensure_expert_policy,
 )
-from difo_cli.envs.registry import TASKS, get_task, make_env
+from difo_cli.envs.registry import TASKS, TaskSpec, get_task, make_env
 from difo_cli.errors import DataError
 from difo_cli.recipes import Recipe
-from difo_cli.workflows.inputs import check_demos_task
+from difo_cli.workflows.inputs import check_demos_task, task_of
+
+
+def demos_task(task_name: str) -> TaskSpec:
+    """The task whose demos ``task_name`` learns from (``antmaze-noisy``: antmaze's)."""
+    return get_task(get_task(task_name).demos_task)
 
 
 def collect_demos(
@@ -25,7 +30,7 @@ def collect_demos(
 ) -> tuple[CollectResult, Path]:
     """Collect a task's demos into its default dataset location under ``datasets_root``; a task
     that learns from another's demos (``antmaze-noisy``) collects that task's."""
-    task = get_task(get_task(task_name).demos_task)
+    task = demos_task(task_name)
     path = datasets_root / task.dataset_id
     if path.exists() and not force:
         raise DataError(f"{path} already exists; pass --force to overwrite it")
@@ -46,7 +51,7 @@ def collect_demos(
 def existing_demos(task_name: str, datasets_root: Path) -> tuple[DemoSet, Path] | None:
     """The task's default demo set when it is there, read and checked whole (a damaged one is a
     DataError naming it); None when it is not."""
-    task = get_task(get_task(task_name).demos_task)
+    task = demos_task(task_name)
     path = datasets_root / task.dataset_id
     if not path.exists():
         return None
@@ -58,7 +63,7 @@ def existing_demos(task_name: str, datasets_root: Path) -> tuple[DemoSet, Path] 
 def train_task_expert(task_name: str, datasets_root: Path,
                       on_progress: ExpertProgressFn | None = None) -> Path:
     """Train (or finish training) a task's RL expert policy under ``datasets_root``."""
-    task = get_task(get_task(task_name).demos_task)
+    task = demos_task(task_name)
     if task.expert not in TRAINED_EXPERTS:
         learned = ", ".join(t.name for t in TASKS.values() if t.expert in TRAINED_EXPERTS and not t.demos_of)
         raise DataError(f"task '{task.name}' has a scripted expert, nothing to train; "
@@ -68,7 +73,7 @@ def train_task_expert(task_name: str, datasets_root: Path,
 
 def ensure_demos(recipe: Recipe, datasets_root: Path, command: str) -> None:
     """Collect the recipe's demos when they are missing and are the task's default set."""
-    task = get_task(recipe.task)
+    task = task_of(recipe)
     if data.resolve(recipe.demos.dataset, datasets_root).exists():
         return
     if recipe.demos.dataset != task.dataset_id:
