@@ -6,7 +6,11 @@
 # runs are skipped, stopped ones resume.
 #   DIFO_RUNS=$HOME/difo-runs/campaign nice difo sweep recipes/sweeps/issue43-campaign.yaml \
 #     --jobs 2 --set torch_threads=1 --set checkpoint.every=49152 --set 'checkpoint.at_fractions=[]'
-#   difo sweep recipes/sweeps/issue43-campaign.yaml --status     # where it stands
+#   difo sweep recipes/sweeps/issue43-campaign.yaml --status --runs $HOME/difo-runs/campaign  # where it stands
+#   difo copy-results $HOME/difo-runs/campaign --to docs/results    # before each commit
+# Run it from a clone of its own (with its own venv), not the checkout being worked on: the
+# sweep's workers are spawned processes that import difo when they start, so an edit in
+# progress would reach the runs started after it.
 # "The authors' discriminator" is their three settings together (official notes §6): one
 # (t, ε) drawn per label, MinMaxNorm of the states, L_MSE averaged over all rows with the agent
 # rows zeroed (mse_weight 0.5 over expert rows).
