@@ -14,8 +14,8 @@ import resource
 from pathlib import Path
 
 from difo_cli import recipes
-from difo_cli.runs import resolve_device, seed_everything
 from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.process import resolve_device, seed_everything
 from difo_cli.workflows.training import make_trainer
 
 

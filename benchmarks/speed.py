@@ -28,8 +28,8 @@ import torch
 
 from difo_cli import recipes
 from difo_cli.rl.agents import build_agent, make_vec_env
-from difo_cli.runs import resolve_device, seed_everything
 from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.process import resolve_device, seed_everything
 from difo_cli.workflows.training import make_trainer
 
 WHERE = {  # backend: {label: (file suffix, function)}

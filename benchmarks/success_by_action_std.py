@@ -18,8 +18,9 @@ from pathlib import Path
 import torch
 
 from difo_cli.rl.evaluation import evaluate
-from difo_cli.runs import RunDir, seed_everything
+from difo_cli.runs import RunDir
 from difo_cli.workflows.evaluation import agent_envs, load_policy
+from difo_cli.workflows.process import seed_everything
 
 
 def success_rate(run: RunDir, checkpoint: str, log_std_shift: float | None, episodes: int,

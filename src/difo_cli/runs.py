@@ -14,7 +14,6 @@ import csv
 import io
 import json
 import os
-import random
 import shutil
 import socket
 import time
@@ -101,21 +100,6 @@ def copy_results(run: RunFiles, to: Path) -> Path:
 
     atomic_dir(target, write)
     return target
-
-
-def resolve_device(device: str) -> str:
-    if device == "auto":
-        return "cuda" if torch.cuda.is_available() else "cpu"
-    if device == "cuda" and not torch.cuda.is_available():
-        raise RunError("recipe key 'device' is 'cuda' but no CUDA device is visible; use 'auto'")
-    return device
-
-
-def seed_everything(seed: int) -> None:
-    """The one seeding call of a run: Python, NumPy and torch global RNGs."""
-    random.seed(seed)
-    np.random.seed(seed)
-    torch.manual_seed(seed)
 
 
 class RunDir(RunFiles):

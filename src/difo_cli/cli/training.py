@@ -44,8 +44,8 @@ def check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> list[t
     """What a worker process would refuse (the device, the demos and their fit with the task),
     checked here first, so that bad input fails with one line before any log or run is written;
     returns each recipe's task and demos (loaded once per distinct set), for training here."""
-    from difo_cli.runs import resolve_device
     from difo_cli.workflows.inputs import load_task_demos
+    from difo_cli.workflows.process import resolve_device
 
     loaded: dict[tuple[object, ...], tuple[TaskSpec, DemoSet]] = {}
     found = []

@@ -13,8 +13,9 @@ from difo_cli.errors import RunError, clip
 from difo_cli.files import atomic_save_npz
 from difo_cli.methods.base import Discriminator, NextStateSampler, make_normalizer, state_normalizer_of
 from difo_cli.methods.registry import METHODS
-from difo_cli.runs import RunDir, load_tensors, resolve_device, seed_everything
+from difo_cli.runs import RunDir, load_tensors
 from difo_cli.workflows.inputs import load_task_demos, task_of
+from difo_cli.workflows.process import resolve_device, seed_everything
 
 
 def generate_from_run(

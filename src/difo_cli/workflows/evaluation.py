@@ -12,8 +12,9 @@ from difo_cli.methods.registry import METHODS
 from difo_cli.rl.agents import build_agent, make_vec_env
 from difo_cli.rl.backends import for_evaluation
 from difo_cli.rl.evaluation import EvalResult, evaluate
-from difo_cli.runs import RunDir, load_tensors, resolve_device
+from difo_cli.runs import RunDir, load_tensors
 from difo_cli.workflows.inputs import task_of
+from difo_cli.workflows.process import resolve_device
 
 
 def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) -> BaseAlgorithm:

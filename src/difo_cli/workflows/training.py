@@ -18,10 +18,11 @@ from difo_cli.methods.context import Precision, ProgressFn, RunSink, Schedule, T
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 from difo_cli.rl.evaluation import EvalResult
-from difo_cli.runs import RunDir, resolve_device, seed_everything
+from difo_cli.runs import RunDir
 from difo_cli.stopping import RunStopped
 from difo_cli.versions import git_revision
 from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.process import resolve_device, seed_everything
 
 Budget = tuple[str, int]  # ("env_steps" or "batches", the total)
 
