@@ -40,6 +40,7 @@ def test_collect_train_eval_end_to_end(tmp_path: Path) -> None:
     assert run_path.name.startswith("pointmaze__difo__s0__")
     meta = json.loads((run_path / "meta.json").read_text())
     assert meta["status"] == "finished" and meta["seed"] == 0
+    assert isinstance(meta["torch_threads"], int) and meta["torch_threads"] >= 1  # as it resolved them
     assert {"torch", "cpu", "cpu_vendor"} <= set(meta["versions"])
     assert meta["demos"]["n_trajectories"] == 2
     assert "seeds:\n- 0" in (run_path / "recipe.yaml").read_text()

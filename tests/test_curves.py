@@ -3,6 +3,7 @@ are needed, and reference levels (``--level``, ``levels.yaml``) reach the figure
 
 import csv
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -224,3 +225,15 @@ def test_every_curve_has_its_own_style_a_whole_legend_and_a_y_range_that_fits(tm
     fig_h = figure.get_size_inches()[1] * 120
     saved = Image.open(BytesIO(figure_bytes(figure, "png")))
     assert saved.size[1] > 1.5 * fig_h  # the saved image grew to hold the legend below the panel
+
+
+def test_plot_by_a_key_says_each_run_a_seed_run_again_leaves_out(tmp_path: Path) -> None:
+    """With --label, one run per seed of a curve counts (the finished, else the latest); the
+    other is said, not dropped silently."""
+    kept = write_run(tmp_path, 0, [0.1, 0.3])
+    again = tmp_path / "pointmaze__difo__s0__20251231-000000"
+    shutil.copytree(kept, again)
+    meta = json.loads((again / "meta.json").read_text())
+    (again / "meta.json").write_text(json.dumps({**meta, "started": "2025-12-31T00:00:00+0000"}))
+    code, out = plot(str(tmp_path), "--out", str(tmp_path / "fig" / "c"), "--label", "method.name")
+    assert code == 0 and f"left out: {again} (seed 0 ran again: {kept.name} counts)" in out, out

@@ -217,14 +217,12 @@ def collect_curves(runs: Sequence[HasPath], metric: Metric = "auto", panel_key: 
     before its first training episode ends) is left out. ``levels`` are drawn in every panel."""
     groups: dict[tuple[str, str], list[tuple[RunFiles, Points, str, str]]] = defaultdict(list)
     for run in (RunFiles(r.path) for r in runs):
-        recipe, unit = run.recipe_data(), run.unit()
+        unit = run.unit()
         # BC counts batches and runs no training episodes: only its evaluations exist.
         source = "eval" if curve == "eval" or unit == "batches" else "train"
         points = _points(run, source, unit)
         if points:
-            label = (recipe_value(recipe, label_key, run) if label_key else
-                     recipe_label(recipe_value(recipe, "name", run), recipe_value(recipe, "task", run)))
-            groups[(recipe_value(recipe, panel_key, run), label)].append((run, points, source, unit))
+            groups[_curve_of(run, panel_key, label_key)].append((run, points, source, unit))
     curves = []
     for (panel, label), members in sorted(groups.items(), key=lambda kv: _natural(kv[0])):
         kinds = {(source, unit) for _, _, source, unit in members}
@@ -260,6 +258,30 @@ def collect_curves(runs: Sequence[HasPath], metric: Metric = "auto", panel_key: 
                        f"episode{'' if metric == 'auto' else f' with a {metric} value'}); plot later, "
                        "or plot the evaluations with --curve eval")
     return curves
+
+
+def _curve_of(run: RunFiles, panel_key: str, label_key: str | None) -> tuple[str, str]:
+    """The (panel, curve label) a run is drawn in: by the recipe keys given, the label by default
+    the recipe's name without its task prefix."""
+    recipe = run.recipe_data()
+    label = (recipe_value(recipe, label_key, run) if label_key else
+             recipe_label(recipe_value(recipe, "name", run), recipe_value(recipe, "task", run)))
+    return recipe_value(recipe, panel_key, run), label
+
+
+def superseded_seeds(runs: Sequence[HasPath], panel_key: str, label_key: str | None
+                     ) -> list[tuple[RunFiles, RunFiles]]:
+    """The runs :func:`collect_curves` leaves out because their curve has a run of the same seed
+    that counts instead (:func:`one_run_per_seed`), each with that run."""
+    groups: dict[tuple[str, str], list[RunFiles]] = defaultdict(list)
+    for run in (RunFiles(r.path) for r in runs):
+        groups[_curve_of(run, panel_key, label_key)].append(run)
+    found = []
+    for members in groups.values():
+        kept = {int(r.meta().get("seed", 0)): r for r in one_run_per_seed(members)}
+        found += [(r, kept[int(r.meta().get("seed", 0))]) for r in members
+                  if r.path != kept[int(r.meta().get("seed", 0))].path]
+    return found
 
 
 def one_run_per_seed(runs: list[RunFiles]) -> list[RunFiles]:

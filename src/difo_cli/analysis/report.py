@@ -119,20 +119,23 @@ def _wall(meta: dict[str, Any]) -> str:
 
 
 def _provenance(entry: Entry, label: str, out: Path) -> list[str]:
-    """One run's row: where and how it ran (commit, CPU, precision, wall time, command)."""
+    """One run's row: where and how it ran (commit, CPU, precision and threads as the run
+    resolved them, wall time, command)."""
     if entry.status == "damaged":
         return [_link(entry.run.path, out, entry.run.path.name), "?", "–", "?", f"damaged: {entry.left_out}",
-                "", "", "", "", ""]
+                "", "", "", "", "", ""]
     meta, recipe = entry.run.meta(), entry.run.recipe_data()
     versions: dict[str, Any] = meta["versions"] if isinstance(meta.get("versions"), dict) else {}
     cpu = " ".join(str(versions[k]) for k in ("cpu_vendor", "cpu") if versions.get(k)) or "not recorded"
     precision = meta.get("precision") or (
         f"{recipe.get('precision')} (the recipe's)" if recipe.get("precision") not in (None, "auto")
         else "not recorded")
+    threads = meta.get("torch_threads") or (
+        f"{recipe.get('torch_threads')} (the recipe's)" if recipe.get("torch_threads") else "not recorded")
     status = entry.status + (f": left out, {entry.left_out}" if entry.left_out else "")
     return [_link(entry.run.path, out, entry.run.path.name), str(recipe.get("name", "?")), label or "–",
             str(meta.get("seed", "?")), status,
-            str(meta.get("git_revision") or "–")[:12], cpu, str(precision), _wall(meta),
+            str(meta.get("git_revision") or "–")[:12], cpu, str(precision), str(threads), _wall(meta),
             f"`{meta.get('command', '')}`"]
 
 
@@ -226,7 +229,7 @@ def _page(task: str, rows: list[Row], entries: list[tuple[Entry, str]], files: l
     else:
         lines += ["No finished run with a training-episode value yet.", ""]
     lines += ["## Runs", "", *_table(("run", "recipe", "row", "seed", "status", "commit", "CPU", "precision",
-                                       "wall time", "command"),
+                                       "torch threads", "wall time", "command"),
                                       (_provenance(e, label, out) for e, label in entries)), ""]
     prov = paper.spec()["provenance"]
     lines += ["## The paper's curves", ""] + [f"- **{k.replace('_', ' ')}**: {v}" for k, v in prov.items()]

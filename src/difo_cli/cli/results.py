@@ -103,7 +103,7 @@ def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label
     and its summary table beside ``out``."""
     from difo_cli.analysis import levels as reference
     from difo_cli.analysis.comparison import group_runs, read_entries
-    from difo_cli.analysis.curves import collect_curves, paper_of, summary_table
+    from difo_cli.analysis.curves import collect_curves, paper_of, summary_table, superseded_seeds
     from difo_cli.analysis.plots import plot_learning_curves
     from difo_cli.files import atomic_write_bytes
 
@@ -131,6 +131,9 @@ def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label
         if not curves:
             raise DifoError("none of the runs has a point to draw yet; plot later")
     else:
+        for run, kept in superseded_seeds(list(runs.values()), panels, label):
+            console.print(f"left out: {run.path} (seed {run.meta().get('seed', 0)} ran again: "
+                          f"{kept.path.name} counts)", highlight=False, markup=False, soft_wrap=True)
         curves = collect_curves(list(runs.values()), metric, panels, label, curve, from_files.then(levels))
     titles = plot_learning_curves(curves, out, "" if panels == "task" else f"{panels} = ", paper)
     markdown, table_csv = summary_table(curves)

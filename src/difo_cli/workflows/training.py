@@ -128,7 +128,7 @@ def train(
     if on_run_created is not None:
         on_run_created(run)
     precision = resolve_precision(recipe.precision, device, task)
-    run.update_meta(precision=precision,
+    run.update_meta(precision=precision, torch_threads=torch.get_num_threads(),
                     demos={"dataset": recipe.demos.dataset, "n_trajectories": len(demos.trajectories),
                            "n_transitions": demos.n_transitions, "metadata": demos.metadata})
     try:
