@@ -325,12 +325,9 @@ class PointStatus:
     point: SweepPoint
     state: Literal["finished", "running", "stopped", "failed", "pending"]
     progress: int  # env steps (or batches) the run has reached
+    remaining: int  # the steps this point still trains (0 for a point skipped)
     rate: float | None  # its recent env steps (batches) per second; None before two rows
     eta_s: float | None  # to this point's budget at ``rate`` (or a sibling run's); None: unknown
-
-    @property
-    def remaining(self) -> int:
-        return 0 if self.point.action == "skip" else max(0, self.point.recipe.budget.total - self.progress)
 
 
 def status(points: list[SweepPoint], runs_root: Path) -> list[PointStatus]:
@@ -355,11 +352,12 @@ def status(points: list[SweepPoint], runs_root: Path) -> list[PointStatus]:
             progress = points[pt.after].recipe.budget.total
         state: Any = "pending"
         if run is not None and (pt.action != "extend" or pt.after is None):
-            state = run.status() if run.status() in PointStatus.STATES else "pending"
+            found_state = run.status()
+            state = found_state if found_state in PointStatus.STATES else "pending"
         rate = run.recent_rate() if run is not None and state != "pending" else None
         known = rate if rate is not None else rates.get(pt.recipe.name,
                                                         rates.get((pt.recipe.task, pt.recipe.method.name)))
         remaining = 0 if pt.action == "skip" else max(0, pt.recipe.budget.total - progress)
-        out.append(PointStatus(pt, state, progress, rate,
+        out.append(PointStatus(pt, state, progress, remaining, rate,
                                remaining / known if known else (0.0 if remaining == 0 else None)))
     return out

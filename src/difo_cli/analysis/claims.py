@@ -101,15 +101,15 @@ def aggregates(found: list[Pair]) -> list[Aggregate]:
         if best is None or (len(pair.difo.ours), len(pair.baseline.ours)) > (len(best.difo.ours),
                                                                           len(best.baseline.ours)):
             chosen[key] = pair
-    by_method: dict[str, list[Pair]] = defaultdict(list)
+    by_method: dict[str, list[tuple[Pair, np.ndarray, np.ndarray]]] = defaultdict(list)
     for (method, _, _), pair in sorted(chosen.items()):
-        if _scores(pair.difo) is not None and _scores(pair.baseline) is not None:
-            by_method[method].append(pair)
+        ours, theirs = _scores(pair.difo), _scores(pair.baseline)
+        if ours is not None and theirs is not None:
+            by_method[method].append((pair, ours, theirs))
     out = []
     for method, of in sorted(by_method.items()):
-        x = [s for p in of if (s := _scores(p.difo)) is not None]
-        y = [s for p in of if (s := _scores(p.baseline)) is not None]
-        out.append(Aggregate(method, [f"{p.difo.task} @ {steps_text(p.difo.reached)}" for p in of],
+        x, y = [s for _, s, _ in of], [s for _, _, s in of]
+        out.append(Aggregate(method, [f"{p.difo.task} @ {steps_text(p.difo.reached)}" for p, _, _ in of],
                              _with(stats.iqm(x), stats.iqm_interval(x)),
                              _with(stats.iqm(y), stats.iqm_interval(y)),
                              _with(stats.probability_of_improvement(x, y), stats.improvement_interval(x, y))))

@@ -41,20 +41,20 @@ def check_seed_options(seeds: int | None, start_seed: int, seed: int | None, sta
 def extension_budget(sets: list[str]) -> tuple[str, int] | None:
     """What ``--set`` may say beside ``--resume``: one larger budget to extend the run to,
     ``budget.env_steps=N`` or ``budget.batches=N``; anything else would make it another recipe."""
+    from difo_cli.recipes import parse_override
+
     if not sets:
         return None
-    key, _, value = sets[0].partition("=")
-    if len(sets) > 1 or key.strip() not in ("budget.env_steps", "budget.batches"):
+    parts, total = parse_override(sets[0])
+    key = ".".join(parts)
+    if len(sets) > 1 or key not in ("budget.env_steps", "budget.batches"):
         raise DifoError(f"--set {shorten(' '.join(sets))}: with --resume only one --set "
                         "budget.env_steps=N (or budget.batches=N) is taken, to extend the run; "
                         "anything else is another recipe: train that instead")
-    try:
-        total = int(value.replace("_", ""))
-    except ValueError:
-        raise DifoError(f"--set {shorten(sets[0])}: give a whole number, e.g. "
-                        f"{key.strip()}=2000000") from None
-    check_range(f"--set {key.strip()}", total, 1, what="the budget to extend the run to")
-    return key.strip().removeprefix("budget."), total
+    if not isinstance(total, int) or isinstance(total, bool):
+        raise DifoError(f"--set {shorten(sets[0])}: give a whole number, e.g. {key}=2000000")
+    check_range(f"--set {key}", total, 1, what="the budget to extend the run to")
+    return parts[1], total
 
 
 def check_checkpoint(checkpoint: str, at_fractions: bool = False) -> None:

@@ -88,11 +88,12 @@ def collect(
         check_task(task)
         check_range("--episodes", episodes, 1, what="the number of demos to keep")
         check_seed("--seed", seed)
-        check_root("--datasets", datasets, write=force)
-        found = None if force else existing_demos(task, datasets)
-        if found is not None:
-            print_existing_demos(*found, task)
-            return
+        if not force:  # the task's demos there already: read them, write nothing
+            check_root("--datasets", datasets, write=False)
+            found = existing_demos(task, datasets)
+            if found is not None:
+                print_existing_demos(*found, task)
+                return
         check_root("--datasets", datasets)
         result, path = collect_demos(task, episodes, seed, force, datasets, command_line(ctx),
                                      expert_training_printer())
