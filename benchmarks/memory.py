@@ -14,8 +14,8 @@ import resource
 from pathlib import Path
 
 from difo_cli import recipes
-from difo_cli.workflows.inputs import load_task_demos
-from difo_cli.workflows.process import resolve_device, seed_everything
+from difo_cli.workflows.process import seed_everything
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import make_trainer
 
 
@@ -26,9 +26,9 @@ def main() -> None:
     args = parser.parse_args()
     recipe = recipes.load(args.recipe, [f"budget.env_steps={args.steps}", "eval.episodes=1",
                                         f"eval.every={10 * args.steps}"])
-    task, demos = load_task_demos(recipe, Path("datasets"))
+    spec = resolve(recipe, Path("datasets"))
     seed_everything(0)
-    trainer = make_trainer(recipe, task, demos, 0, resolve_device(recipe.device))
+    trainer = make_trainer(spec, 0)
     buf = trainer.agent.replay_buffer  # type: ignore[union-attr]
     arrays = [buf.observations, buf.next_observations, buf.actions, buf.rewards, buf.dones,
               buf.timeouts]

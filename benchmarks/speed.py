@@ -28,8 +28,8 @@ import torch
 
 from difo_cli import recipes
 from difo_cli.rl.agents import build_agent, make_vec_env
-from difo_cli.workflows.inputs import load_task_demos
 from difo_cli.workflows.process import resolve_device, seed_everything
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import make_trainer
 
 WHERE = {  # backend: {label: (file suffix, function)}
@@ -51,9 +51,9 @@ WHERE = {  # backend: {label: (file suffix, function)}
 
 
 def plain_rl(recipe: recipes.Recipe, steps: int, device: str) -> float:
-    task, _ = load_task_demos(recipe, Path("datasets"))
+    spec = resolve(recipe, Path("datasets"), device)
     seed_everything(0)
-    venv = make_vec_env(task, recipe.rl.n_envs, 0)
+    venv = make_vec_env(spec.task, recipe.rl.n_envs, 0)
     agent = build_agent(recipe.rl, venv, 0, device)
     start = time.perf_counter()
     agent.learn(steps, log_interval=None)  # type: ignore[arg-type]
@@ -64,10 +64,10 @@ def difo(recipe: recipes.Recipe, steps: int, device: str, profile: bool
          ) -> tuple[float, float, pstats.Stats | None]:
     """Env steps/s over the whole run, over its last 90% (after compilation and warm-up), and
     the profile when asked."""
-    task, demos = load_task_demos(recipe, Path("datasets"))
+    spec = resolve(recipe, Path("datasets"), device)
     seed_everything(0)
     reports: list[tuple[float, int]] = []
-    trainer = make_trainer(recipe, task, demos, 0, device,
+    trainer = make_trainer(spec, 0,
                            progress=lambda p: reports.append((time.perf_counter(), p.steps)))
     prof = cProfile.Profile() if profile else None
     start = time.perf_counter()

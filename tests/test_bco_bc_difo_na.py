@@ -19,6 +19,7 @@ from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 from difo_cli.methods.difo_na import DifoNaConfig, DifoNaReward
 from difo_cli.rl.agents import SupervisedPolicyConfig, build_agent, make_vec_env
 from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import make_trainer
 
 
@@ -101,8 +102,8 @@ def test_difo_na_reward_is_negated_expert_loss_and_prefers_expert_pairs() -> Non
 
 def test_difo_na_pretrains_then_freezes(datasets_root: Path) -> None:
     recipe = recipes.load(SMOKE / "sine-difo-na.yaml", ["method.pretrain_steps=30"])
-    task, demos = load_task_demos(recipe, datasets_root)
-    trainer = make_trainer(recipe, task, demos, 0, "cpu", None, None)
+    spec = resolve(recipe, datasets_root, "cpu")
+    trainer = make_trainer(spec, 0)
     assert isinstance(trainer, AdversarialTrainer) and trainer.source.agent_transitions is None
     try:
         initial = [p.clone() for p in trainer.discriminator.parameters()]

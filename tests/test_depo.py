@@ -29,7 +29,7 @@ from difo_cli.rl.agents import derived_seed
 from difo_cli.runs import RunDir
 from difo_cli.workflows import training
 from difo_cli.workflows.evaluation import load_policy
-from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import make_trainer
 
 TIMING = {"wall_s", "train/steps_per_s"}
@@ -53,9 +53,9 @@ def constant_head(linear: torch.nn.Linear, bias: list[float]) -> None:
 
 def smoke_trainer(datasets_root: Path, overrides: list[str] | None = None) -> DePOTrainer:
     recipe = recipes.load(SMOKE / "sine-depo.yaml", overrides or [])
-    task, demos = load_task_demos(recipe, datasets_root)
+    spec = resolve(recipe, datasets_root, "cpu")
     torch.manual_seed(0)
-    trainer = make_trainer(recipe, task, demos, 0, "cpu")
+    trainer = make_trainer(spec, 0)
     assert isinstance(trainer, DePOTrainer)
     return trainer
 
@@ -254,7 +254,7 @@ def test_resume_is_exact(datasets_root: Path, tmp_path: Path, monkeypatch: pytes
         return point
 
     monkeypatch.setattr(DePOTrainer, "resume_point", point_then_reseed)
-    whole, _ = training.train(recipe, 0, tmp_path / "whole", datasets_root, "pytest")
+    whole, _ = training.train(resolve(recipe, datasets_root), 0, tmp_path / "whole", "pytest")
     monkeypatch.setattr(DePOTrainer, "resume_point", real_point)
     assert whole.meta()["status"] == "finished"
     assert [r["env_steps"] for r in whole.evals()] == [128, 256, 384, 512]
@@ -270,7 +270,7 @@ def test_resume_is_exact(datasets_root: Path, tmp_path: Path, monkeypatch: pytes
 
         monkeypatch.setattr(DePOTrainer, "round", round_or_die)
         with pytest.raises(KilledError):
-            training.train(recipe, 0, tmp_path / f"killed-{kill_at}", datasets_root, "pytest")
+            training.train(resolve(recipe, datasets_root), 0, tmp_path / f"killed-{kill_at}", "pytest")
         monkeypatch.setattr(DePOTrainer, "round", real_round)
         (run,) = RunDir.find(tmp_path / f"killed-{kill_at}")
         assert run.metrics()[-1]["env_steps"] == (192 if kill_at < 288 else 288)  # 288: rolled back
@@ -288,8 +288,8 @@ def test_depo_lands_the_sine_policy_on_the_expert_curve(datasets_root: Path) -> 
     """12,000 env steps of the Sine recipe (about 35 s on one CPU thread)."""
     recipe = recipes.load(Path(__file__).parents[1] / "recipes/sine/depo.yaml",
                           ["budget.env_steps=12000", "eval.every=100000", "eval.episodes=20", "device=cpu"])
-    task, demos = load_task_demos(recipe, datasets_root)
-    trainer = make_trainer(recipe, task, demos, 0, "cpu")
+    spec = resolve(recipe, datasets_root, "cpu")
+    trainer = make_trainer(spec, 0)
     try:
         trainer.learn()
         s = np.linspace(0, 1, 2001, dtype=np.float32)[:, None]
@@ -310,7 +310,7 @@ def test_a_checkpointed_policy_loads_for_evaluation(datasets_root: Path, tmp_pat
     ``checkpoint_classes`` (an unset normaliser the state dict fills in); the loaded policy acts
     as the trained one, and the command evaluates the run."""
     recipe = recipes.load(SMOKE / "sine-depo.yaml", ["budget.env_steps=128"])
-    run, _ = training.train(recipe, 0, tmp_path, datasets_root, "pytest")
+    run, _ = training.train(resolve(recipe, datasets_root), 0, tmp_path, "pytest")
     agent = load_policy(run, "last")
     try:
         assert isinstance(agent.policy, DePOPolicy)

@@ -13,6 +13,7 @@ from difo_cli.envs.registry import TASKS, get_task, make_env
 from difo_cli.envs.sine import MAX_STEP, SineEnv, expert_curve
 from difo_cli.errors import TaskError
 from difo_cli.versions import package_versions
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import train
 
 
@@ -87,7 +88,7 @@ def test_collect_measures_success_over_at_least_50_episodes() -> None:
 def test_one_difo_round_per_task(task: str, tmp_path: Path) -> None:
     """DIFO trains on each task from the shipped demos (PPO on Door and Kitchen, SAC elsewhere)."""
     recipe = recipes.load(SMOKE / f"{task}-difo.yaml")
-    run, result = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    run, result = train(resolve(recipe, ROOT / "datasets"), 0, tmp_path, "pytest")
     assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
     rows = run.metrics()
     assert any("disc/loss" in row for row in rows) and rows[-1]["env_steps"] >= recipe.budget.total

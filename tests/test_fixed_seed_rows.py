@@ -30,6 +30,7 @@ import pytest
 from difo_cli import recipes
 from difo_cli.methods.registry import METHODS
 from difo_cli.versions import package_versions
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import train
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,7 +58,7 @@ def golden_path() -> Path:
 def rows_of(name: str, algo: str, datasets_root: Path, runs_root: Path) -> dict[str, Any]:
     overrides = ["torch_threads=1", "precision=fp32", *([PPO] if algo == "ppo" else [])]
     recipe = recipes.load(ROOT / "recipes" / "smoke" / f"sine-{name}.yaml", overrides)
-    run, _ = train(recipe, 0, runs_root, datasets_root, "pytest")
+    run, _ = train(resolve(recipe, datasets_root), 0, runs_root, "pytest")
     metrics = [{k: v for k, v in row.items() if k not in TIMING} for row in run.metrics()]
     evals = [{k: v for k, v in row.items() if k not in TIMING} for row in run.evals()]
     return json.loads(json.dumps({"metrics": metrics, "eval": evals}))

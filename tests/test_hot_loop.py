@@ -15,7 +15,7 @@ from difo_cli import recipes
 from difo_cli.methods.adversarial import AdversarialTrainer
 from difo_cli.rl.agents import SACConfig
 from difo_cli.rl.relabel import RelabelingReplayBuffer
-from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import make_trainer
 
 SMOKE = Path(__file__).resolve().parents[1] / "recipes" / "smoke"
@@ -46,8 +46,8 @@ def counting_syncs() -> Iterator[list[str]]:
 @pytest.mark.parametrize("method", ["difo", "gaifo", "waifo", "airlfo", "difo-uncond"])
 def test_one_reward_pass_per_round_and_no_syncs(method: str, datasets_root: Path) -> None:
     recipe = recipes.load(SMOKE / f"sine-{method}.yaml", ["budget.env_steps=256", "eval.every=100000"])
-    task, demos = load_task_demos(recipe, datasets_root)
-    trainer = make_trainer(recipe, task, demos, 0, "cpu", None, None)
+    spec = resolve(recipe, datasets_root, "cpu")
+    trainer = make_trainer(spec, 0)
     assert isinstance(trainer, AdversarialTrainer)
     buffer = trainer.source.agent_transitions
     assert isinstance(buffer, RelabelingReplayBuffer) and buffer.reward_fn is not None
@@ -78,9 +78,9 @@ def test_bf16_precision_runs_the_discriminator_under_autocast(datasets_root: Pat
     trainers = {}
     for precision in ("fp32", "bf16"):
         recipe = recipes.load(SMOKE / "sine-difo.yaml", [f"precision={precision}", "budget.env_steps=64"])
-        task, demos = load_task_demos(recipe, datasets_root)
+        spec = resolve(recipe, datasets_root, "cpu")
         torch.manual_seed(0)
-        trainers[precision] = make_trainer(recipe, task, demos, 0, "cpu", None, None)
+        trainers[precision] = make_trainer(spec, 0)
     obs = torch.rand(512, 1)
     next_obs = (obs + 0.1 * torch.randn(512, 1)).clamp(0, 1)
     rewards = {}
@@ -104,25 +104,26 @@ def test_auto_precision_is_bf16_only_for_vector_tasks_where_bf16_is_fast(
     fast: bool, task: str, want: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     from difo_cli.envs.registry import get_task
-    from difo_cli.workflows import training
+    from difo_cli.workflows import spec as spec_module
 
-    monkeypatch.setattr(training, "fast_bf16", lambda device: fast)
-    assert training.resolve_precision("auto", "cpu", get_task(task)) == want
+    monkeypatch.setattr(spec_module, "fast_bf16", lambda device: fast)
+    assert spec_module.resolve_precision("auto", "cpu", get_task(task)) == want
     for explicit in ("fp32", "bf16"):
-        assert training.resolve_precision(explicit, "cpu", get_task(task)) == explicit
+        assert spec_module.resolve_precision(explicit, "cpu", get_task(task)) == explicit
 
 
 def test_a_run_records_its_precision_and_resumes_with_it(datasets_root: Path, tmp_path: Path,
                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    from difo_cli.workflows import spec as spec_module
     from difo_cli.workflows import training
 
-    monkeypatch.setattr(training, "fast_bf16", lambda device: True)
+    monkeypatch.setattr(spec_module, "fast_bf16", lambda device: True)
     recipe = recipes.load(SMOKE / "sine-difo.yaml", ["budget.env_steps=128", "eval.every=128",
                                                      "checkpoint.every=64"])
-    run, _ = training.train(recipe, 0, tmp_path, datasets_root, "pytest")
+    run, _ = training.train(resolve(recipe, datasets_root), 0, tmp_path, "pytest")
     assert recipe.precision == "auto" and run.meta()["precision"] == "bf16"
     seen: list[str] = []
-    monkeypatch.setattr(training, "fast_bf16", lambda device: False)  # another machine
+    monkeypatch.setattr(spec_module, "fast_bf16", lambda device: False)  # another machine
     real = training.make_trainer
 
     def spy(*args: Any, **kwargs: Any) -> Any:
@@ -143,9 +144,9 @@ def test_a_compiled_discriminator_gives_the_eager_rewards_and_trains(datasets_ro
     for compiled in (False, True):
         recipe = recipes.load(SMOKE / "sine-difo.yaml", [f"compile={str(compiled).lower()}",
                                                          "precision=fp32", "budget.env_steps=64"])
-        task, demos = load_task_demos(recipe, datasets_root)
+        spec = resolve(recipe, datasets_root, "cpu")
         torch.manual_seed(0)
-        trainers[compiled] = make_trainer(recipe, task, demos, 0, "cpu")
+        trainers[compiled] = make_trainer(spec, 0)
     obs = torch.rand(256, 1)
     next_obs = (obs + 0.1 * torch.randn(256, 1)).clamp(0, 1)
     rewards = {}

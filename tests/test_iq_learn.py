@@ -23,6 +23,7 @@ from difo_cli.methods.iq_learn import IQLearnConfig, IQLearnSAC, IQLearnTrainer,
 from difo_cli.rl.agents import AgentClasses, SACConfig, build_agent
 from difo_cli.runs import RunDir
 from difo_cli.workflows import training
+from difo_cli.workflows.spec import resolve
 
 TIMING = {"wall_s", "train/steps_per_s"}
 
@@ -213,7 +214,7 @@ def test_sine_run_stores_no_env_reward_and_logs_the_true_return(
 ) -> None:
     made = spy_trainers(monkeypatch)
     recipe = recipes.load(SMOKE / "sine-iq-learn.yaml")
-    run, result = training.train(recipe, 0, tmp_path, datasets_root, "pytest")
+    run, result = training.train(resolve(recipe, datasets_root), 0, tmp_path, "pytest")
     assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
     rows = run.metrics()
     assert rows[-1]["env_steps"] == 256 and all("iq/critic_loss" in r for r in rows)
@@ -278,12 +279,12 @@ def test_a_stopped_run_resumes_exactly(datasets_root: Path, tmp_path: Path,
             raise KeyboardInterrupt("stopped")
         real_round(self)
 
-    whole, _ = training.train(recipe, 0, tmp_path / "whole", datasets_root, "pytest")
+    whole, _ = training.train(resolve(recipe, datasets_root), 0, tmp_path / "whole", "pytest")
     monkeypatch.setattr(IQLearnTrainer, "resume_point", point)
     monkeypatch.setattr(IQLearnTrainer, "restore", restore)
     monkeypatch.setattr(IQLearnTrainer, "round", stop)
     with pytest.raises(KeyboardInterrupt):
-        training.train(recipe, 0, tmp_path / "stopped", datasets_root, "pytest")
+        training.train(resolve(recipe, datasets_root), 0, tmp_path / "stopped", "pytest")
     (run,) = RunDir.find(tmp_path / "stopped")
     assert run.meta()["status"] == "failed" and run.metrics()[-1]["env_steps"] == 320
     monkeypatch.setattr(IQLearnTrainer, "round", real_round)

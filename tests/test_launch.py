@@ -195,6 +195,7 @@ def ray_cluster(tmp_path: Path) -> Iterator[tuple[str, dict[str, str]]]:
 def test_ray_launcher_runs_seeds_as_ray_tasks(ray_cluster: tuple[str, dict[str, str]],
                                               tmp_path: Path) -> None:
     from difo_cli import recipes
+    from difo_cli.workflows.spec import resolve
     from difo_cli.workflows.training import train
 
     address, env = ray_cluster
@@ -207,17 +208,19 @@ def test_ray_launcher_runs_seeds_as_ray_tasks(ray_cluster: tuple[str, dict[str, 
     assert set(by_seed) == {0, 1} and all(r.meta()["status"] == "finished" for r in by_seed.values())
     assert all(r.meta()["pid"] != os.getpid() for r in by_seed.values())  # ran in Ray's workers
     assert len(list((runs / "smoke-sine-difo" / "logs").iterdir())) == 2
-    local, _ = train(recipes.load(SMOKE / "sine-difo.yaml"), 0, tmp_path / "local", ROOT / "datasets",
-                     "pytest")
+    local, _ = train(resolve(recipes.load(SMOKE / "sine-difo.yaml"), ROOT / "datasets"), 0,
+                     tmp_path / "local", "pytest")
     assert by_seed[0].evals() and [r["return_mean"] for r in by_seed[0].evals()] == pytest.approx(
         [r["return_mean"] for r in local.evals()])  # same seed, same numbers, wherever it ran
 
 
 def test_resume_without_a_resume_point_leaves_the_run_as_it_was(tmp_path: Path) -> None:
     from difo_cli import recipes
+    from difo_cli.workflows.spec import resolve
     from difo_cli.workflows.training import train
 
-    run, _ = train(recipes.load(SMOKE / "sine-difo.yaml"), 0, tmp_path, ROOT / "datasets", "pytest")
+    run, _ = train(resolve(recipes.load(SMOKE / "sine-difo.yaml"), ROOT / "datasets"), 0, tmp_path,
+                   "pytest")
     shutil.rmtree(run.checkpoint_dir("resume"))  # as a run that failed before its first resume point
     run.update_meta(status="failed")
     done = subprocess.run(difo("train", "--resume", str(run.path)), cwd=ROOT, capture_output=True, text=True)

@@ -9,6 +9,7 @@ from conftest import ROOT
 from difo_cli import recipes
 from difo_cli.envs.sine import MAX_STEP, expert_curve
 from difo_cli.workflows.evaluation import load_policy
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import train
 
 pytestmark = pytest.mark.slow  # full training runs until the policy has learned: minutes
@@ -24,7 +25,7 @@ def test_difo_policy_lands_on_the_sine_curve(tmp_path: Path) -> None:
     0 and 1; 16k only just passes)."""
     recipe = recipes.load(ROOT / "recipes" / "sine.yaml",
                           ["budget.env_steps=24000", "eval.every=100000", "eval.episodes=50"])
-    run, _ = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    run, _ = train(resolve(recipe, ROOT / "datasets"), 0, tmp_path, "pytest")
     agent = load_policy(run, "last")
     s = np.linspace(0, 1, 2001, dtype=np.float32)[:, None]
     learned = curve_error(agent.predict(s, deterministic=True)[0], s)
@@ -39,7 +40,7 @@ def test_bc_solves_pointmaze_umaze_from_the_shipped_demos(tmp_path: Path) -> Non
     """BC (privileged) on 60 U-maze expert episodes: 1,500 batches reach the goal."""
     recipe = recipes.load(ROOT / "recipes" / "pointmaze-umaze" / "bc.yaml",
                           ["budget.batches=1500", "eval.every=100000", "eval.episodes=10", "device=cpu"])
-    _, result = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    _, result = train(resolve(recipe, ROOT / "datasets"), 0, tmp_path, "pytest")
     assert result.n_episodes == 10 and result.success_rate >= 0.8, result
 
 
@@ -47,7 +48,7 @@ def test_sac_on_the_true_reward_lands_on_the_sine_curve(tmp_path: Path) -> None:
     """The true-reward reference learns what its reward asks: SAC on Sine's own reward."""
     recipe = recipes.load(ROOT / "recipes" / "sine" / "true-reward.yaml",
                           ["budget.env_steps=16000", "eval.every=100000", "eval.episodes=50"])
-    run, _ = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    run, _ = train(resolve(recipe, ROOT / "datasets"), 0, tmp_path, "pytest")
     agent = load_policy(run, "last")
     s = np.linspace(0, 1, 2001, dtype=np.float32)[:, None]
     learned = curve_error(agent.predict(s, deterministic=True)[0], s)

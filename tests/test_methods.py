@@ -16,6 +16,7 @@ from difo_cli.methods.registry import METHODS
 from difo_cli.runs import RunDir
 from difo_cli.workflows.evaluation import load_policy
 from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import train
 
 PPO_SMOKE = ("rl={algo: ppo, n_envs: 4, n_steps: 16, batch_size: 32, n_epochs: 2, "
@@ -39,7 +40,7 @@ def test_one_short_training_run_on_sine(
 ) -> None:
     recipe = smoke_recipe(name, [PPO_SMOKE] if algo == "ppo" else [])
     assert recipe.method.name == name and recipe.rl.algo == algo
-    run, result = train(recipe, 0, tmp_path, datasets_root, "pytest")
+    run, result = train(resolve(recipe, datasets_root), 0, tmp_path, "pytest")
     assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
     rows = run.metrics()
     trained = "pretrain/loss_expert_label_on_expert" if name == "difo-na" else "disc/loss"
@@ -62,7 +63,7 @@ OWN_LOOP = {
 @pytest.mark.parametrize("name", OWN_LOOP_METHODS)
 def test_own_loop_methods_train_on_sine(name: str, datasets_root: Path, tmp_path: Path) -> None:
     recipe = smoke_recipe(name)
-    run, result = train(recipe, 0, tmp_path, datasets_root, "pytest")
+    run, result = train(resolve(recipe, datasets_root), 0, tmp_path, "pytest")
     assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
     rows = run.metrics()
     key, modules = OWN_LOOP[name]
@@ -103,7 +104,7 @@ def test_bc_is_the_privileged_exception(datasets_root: Path, tmp_path: Path) -> 
     np.savez(tmp_path / "obs_only.npz", obs=np.stack([s, s], axis=1).astype(np.float32))
     recipe = smoke_recipe("bc", [f"demos.dataset={tmp_path / 'obs_only.npz'}"])
     with pytest.raises(DataError, match="bc reads the expert's actions"):
-        train(recipe, 0, tmp_path / "runs", datasets_root, "pytest")
+        train(resolve(recipe, datasets_root), 0, tmp_path / "runs", "pytest")
     assert not (tmp_path / "runs").exists()
 
 

@@ -8,13 +8,14 @@ from conftest import ROOT, SMOKE
 
 from difo_cli import recipes
 from difo_cli.runs import RunDir
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import train
 
 
 @pytest.fixture(scope="module")
 def sine_run(tmp_path_factory: pytest.TempPathFactory) -> RunDir:
     recipe = recipes.load(SMOKE / "sine-difo.yaml")
-    run, _ = train(recipe, 0, tmp_path_factory.mktemp("runs"), ROOT / "datasets", "pytest")
+    run, _ = train(resolve(recipe, ROOT / "datasets"), 0, tmp_path_factory.mktemp("runs"), "pytest")
     return run
 
 
@@ -42,7 +43,7 @@ def test_eval_video_decodes_with_one_frame_per_step(tmp_path: Path) -> None:
 
     recipe = recipes.load(SMOKE / "pointmaze-difo.yaml", [
         "task=pointmaze-umaze", "demos.dataset=difo/pointmaze-umaze/expert-v0"])
-    run, _ = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    run, _ = train(resolve(recipe, ROOT / "datasets"), 0, tmp_path, "pytest")
     (path,) = record_run_videos(run, "last", 1, True, 7)
     assert path == run.path / "videos" / "last-ep0.mp4"
     video = cv2.VideoCapture(str(path))
@@ -79,7 +80,7 @@ def test_plot_draws_one_panel_per_task_and_a_table(tmp_path: Path) -> None:
     for method in ("difo", "gaifo"):
         recipe = recipes.load(SMOKE / f"sine-{method}.yaml")
         for seed in (0, 1):
-            train(recipe, seed, runs, ROOT / "datasets", "pytest")
+            train(resolve(recipe, ROOT / "datasets"), seed, runs, "pytest")
     out = tmp_path / "fig" / "curves"
     result = CliRunner().invoke(app, ["plot", str(runs / "*"), "--out", str(out)])
     assert result.exit_code == 0, result.output
@@ -212,12 +213,12 @@ def test_a_seed_trained_twice_counts_once_in_the_curves(tmp_path: Path) -> None:
     from difo_cli.analysis.curves import collect_curves
 
     recipe = recipes.load(SMOKE / "sine-difo.yaml")
-    stopped, _ = train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    stopped, _ = train(resolve(recipe, ROOT / "datasets"), 0, tmp_path, "pytest")
     stopped.update_meta(status="running", pid=2**22 + 12345)  # as a killed run looks
     lines = (stopped.path / "eval.csv").read_text().splitlines(keepends=True)
     (stopped.path / "eval.csv").write_text("".join(lines[:2]))  # it got as far as step 128
     time.sleep(1.1)  # run dirs are named by the second
-    train(recipe, 0, tmp_path, ROOT / "datasets", "pytest")
+    train(resolve(recipe, ROOT / "datasets"), 0, tmp_path, "pytest")
     assert stopped.status() == "stopped"
     (curve,) = collect_curves(RunDir.find(tmp_path), curve="eval")
     assert curve.n_seeds == 1 and list(curve.steps) == [128, 256]  # the finished run's evaluations

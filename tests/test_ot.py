@@ -34,7 +34,7 @@ from difo_cli.methods.ot import (
 from difo_cli.rl.agents import SACConfig
 from difo_cli.runs import RunDir
 from difo_cli.workflows import training
-from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.spec import resolve
 
 CONFIG = OTConfig()
 
@@ -240,7 +240,7 @@ def test_the_env_reward_never_reaches_sac(datasets_root: Path, tmp_path: Path,
     """The sine smoke run writes metrics, evaluations and checkpoints; run again with the env's
     reward replaced, every SAC loss and OT statistic is the same (only the logged return moves)."""
     recipe = recipes.load(SMOKE / "sine-ot.yaml")
-    run, result = training.train(recipe, 0, tmp_path / "a", datasets_root, "pytest")
+    run, result = training.train(resolve(recipe, datasets_root), 0, tmp_path / "a", "pytest")
     assert run.meta()["status"] == "finished" and result.n_episodes == recipe.eval.episodes
     rows_a = run.metrics()
     assert rows_a[-1]["env_steps"] == 256 and len(run.evals()) == 2
@@ -254,7 +254,7 @@ def test_the_env_reward_never_reaches_sac(datasets_root: Path, tmp_path: Path,
         return s, 1000.0 * r + 7.0, term, trunc, info
 
     monkeypatch.setattr(sine.SineEnv, "step", other_reward)
-    run_b, _ = training.train(recipe, 0, tmp_path / "b", datasets_root, "pytest")
+    run_b, _ = training.train(resolve(recipe, datasets_root), 0, tmp_path / "b", "pytest")
     rows_b = run_b.metrics()
     assert rows_b[-1]["train/return_mean"] != rows_a[-1]["train/return_mean"]
     for a, b in zip(rows_a, rows_b, strict=True):
@@ -272,7 +272,7 @@ def test_sac_learns_to_lower_the_transport_cost_on_sine(datasets_root: Path, tmp
     recipe = recipes.load(ROOT / "recipes" / "sine" / "ot.yaml",
                           ["budget.env_steps=6000", "eval.every=100000", "eval.episodes=10",
                            "log_every=1000", "device=cpu", "precision=fp32"])
-    run, _ = training.train(recipe, 0, tmp_path, datasets_root, "pytest")
+    run, _ = training.train(resolve(recipe, datasets_root), 0, tmp_path, "pytest")
     costs = [r["ot/transport_cost_mean"] for r in run.metrics()]
     assert costs[-1] < 0.75 * costs[0], costs
 
@@ -284,15 +284,15 @@ def test_resume_restores_the_ot_state_exactly_and_repeats(datasets_root: Path, t
     the replay buffer: a fresh trainer restored from it gives back the same state; resuming the
     run twice from it writes the same rows, and keeps the rows before it."""
     recipe = recipes.load(SMOKE / "sine-ot.yaml", ["checkpoint.every=64", "precision=fp32"])
-    run, _ = training.train(recipe, 0, tmp_path / "runs", datasets_root, "pytest")
+    run, _ = training.train(resolve(recipe, datasets_root), 0, tmp_path / "runs", "pytest")
     shutil.rmtree(run.checkpoint_dir("resume"))  # the one at its end (256): take the one before it
     run.checkpoint_dir("resume-previous").rename(run.checkpoint_dir("resume"))
     _, arrays, state = run.load_resume_point()
     step = int(state["step"])
     assert 0 < step < 256 and "ot/rewarded" in arrays
 
-    task, demos = load_task_demos(recipe, datasets_root)
-    fresh = training.make_trainer(recipe, task, demos, 0, "cpu")
+    spec = resolve(recipe, datasets_root, "cpu")
+    fresh = training.make_trainer(spec, 0)
     assert isinstance(fresh, OTTrainer)
     fresh.ot_source.restore(arrays, state)
     again_arrays, again_state = fresh.ot_source.state()

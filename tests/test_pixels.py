@@ -15,6 +15,7 @@ from difo_cli.envs.registry import get_task, make_env
 from difo_cli.methods.base import PixelNormalizer, TransitionBatch
 from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 from difo_cli.methods.registry import METHODS
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import train
 
 LAYOUTS = {"carracing": (2, 64, 64), "drawer": (3, 64, 64)}
@@ -170,7 +171,7 @@ def test_every_discriminator_scores_pixel_transitions(name: str) -> None:
                                     pytest.param("carracing-gaifo", marks=pytest.mark.slow)])
 def test_one_training_round_on_a_pixel_task(recipe: str, tmp_path: Path) -> None:
     loaded = recipes.load(SMOKE / f"{recipe}.yaml")
-    run, result = train(loaded, 0, tmp_path, ROOT / "datasets", "pytest")
+    run, result = train(resolve(loaded, ROOT / "datasets"), 0, tmp_path, "pytest")
     assert run.meta()["status"] == "finished"
     rows = run.metrics()
     assert rows[-1]["env_steps"] == 64 and "disc/loss" in rows[-1]

@@ -19,6 +19,7 @@ from difo_cli.errors import RecipeError
 from difo_cli.methods.base import StateNormalizer, TransitionBatch, WideningMinMaxNormalizer, make_normalizer
 from difo_cli.methods.registry import METHODS
 from difo_cli.workflows.analysis import load_discriminator
+from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import train
 
 SMOKE = ROOT / "recipes" / "smoke" / "sine-difo.yaml"
@@ -68,7 +69,7 @@ def test_a_run_with_the_authors_map_checkpoints_and_reloads_its_widened_range(
     recipe = recipes.load(ROOT / "recipes" / "smoke" / "pointmaze-difo.yaml", [
         "torch_threads=1", "method.state_normalizer=authors-minmax", "budget.env_steps=320",
         "eval.every=320", "log_every=160"])
-    run, _ = train(recipe, 0, tmp_path, datasets_root, "pytest")
+    run, _ = train(resolve(recipe, datasets_root), 0, tmp_path, "pytest")
     assert run.recipe().method.state_normalizer == "authors-minmax"
     _task, demos, model = load_discriminator(run, "last", datasets_root)
     norm = model.normalizer
@@ -88,5 +89,5 @@ def test_depo_and_pixel_tasks_refuse_the_widening_map_before_any_run_is_made(tmp
     drawer = recipes.load(smoke / "drawer-difo.yaml", ["method.state_normalizer=authors-minmax"])
     with pytest.raises(RecipeError, match=r"recipe smoke-drawer-difo: key 'method.state_normalizer': "
                                           r"'authors-minmax' maps vector states, and task drawer"):
-        train(drawer, 0, tmp_path / "runs", ROOT / "datasets", "pytest")
+        train(resolve(drawer, ROOT / "datasets"), 0, tmp_path / "runs", "pytest")
     assert not (tmp_path / "runs").exists()

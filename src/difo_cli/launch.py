@@ -33,6 +33,9 @@ from difo_cli.rl.evaluation import EvalResult
 
 @dataclass(frozen=True)
 class SeedJob:
+    """One seed to train or continue. It carries its recipe, not a resolved spec: the worker
+    resolves its own once (its device, its copy of the demos), on whichever machine runs it."""
+
     recipe: Recipe
     seed: int
     runs_root: Path
@@ -93,6 +96,7 @@ def _train_logged(index: int, job: SeedJob, log_path: Path, reports: Any, log: I
     import torch
 
     from difo_cli.runs import RunDir
+    from difo_cli.workflows.spec import resolve
     from difo_cli.workflows.training import resume, train
 
     torch.set_num_threads(job.recipe.torch_threads or job.torch_threads)
@@ -118,8 +122,9 @@ def _train_logged(index: int, job: SeedJob, log_path: Path, reports: Any, log: I
             result = resume(run, job.datasets_root, job.command, report,
                             on_notice=lambda line: print(f"note: {line}", file=log), budget=job.budget)
         else:
-            run, result = train(job.recipe, job.seed, job.runs_root, job.datasets_root, job.command,
-                                report, on_run_created=on_run_created)
+            spec = resolve(job.recipe, job.datasets_root)  # once, in the process that trains it
+            run, result = train(spec, job.seed, job.runs_root, job.command, report,
+                                on_run_created=on_run_created)
     except stopping.RunStopped as stop:
         print(stop.message, file=log)
         return SeedOutcome(job.seed, log_path, created[-1] if created else None, stopped=stop.message,

@@ -168,7 +168,8 @@ class RunDir(RunFiles):
 
     def lock(self) -> None:
         """Hold the run's lock while this process writes it (released when the process ends,
-        however it ends); a run another process is writing is a RunError naming that process."""
+        however it ends); a run another process is writing is a RunError naming that process.
+        What was read of the run before is read again (another process may have extended it)."""
         if self._lock is not None:
             return
         holder = f"pid {os.getpid()} on {socket.gethostname()} since {time.strftime('%Y-%m-%dT%H:%M:%S%z')}"
@@ -177,6 +178,7 @@ class RunDir(RunFiles):
             raise RunError(f"{self.path} is being written by {lock_holder(self.path / self.LOCK)}; "
                            "wait for it to end, or stop it (then `difo train --resume` continues it)")
         self._lock = fd
+        self._recipe, self._parsed = None, None
 
     def unlock(self) -> None:
         if self._lock is not None:

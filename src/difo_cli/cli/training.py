@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from contextlib import nullcontext
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -20,12 +20,11 @@ from difo_cli.cli.render import console, print_problem, print_results, print_tab
 
 if TYPE_CHECKING:
     from difo_cli import launch
-    from difo_cli.data import DemoSet
-    from difo_cli.envs.registry import TaskSpec
     from difo_cli.launch import SeedOutcome
     from difo_cli.recipes import Recipe
     from difo_cli.runs import RunDir
     from difo_cli.sweeps import SweepPoint
+    from difo_cli.workflows.spec import RunSpec
 
 
 @dataclass(frozen=True)
@@ -40,21 +39,23 @@ class Where:
     jobs: int | None = None
 
 
-def check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> list[tuple[TaskSpec, DemoSet]]:
-    """What a worker process would refuse (the device, the demos and their fit with the task),
-    checked here first, so that bad input fails with one line before any log or run is written;
-    returns each recipe's task and demos (loaded once per distinct set), for training here."""
-    from difo_cli.workflows.inputs import load_task_demos
-    from difo_cli.workflows.process import resolve_device
+def check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> list[RunSpec]:
+    """Each recipe resolved (its device, task and demos, and their fit), here first, so that bad
+    input fails with one line before any log or run is written; recipes that differ only where
+    resolving does not look (seeds, budget, the method's other settings) share one load of the
+    demos."""
+    from difo_cli.methods.base import state_normalizer_of
+    from difo_cli.workflows.spec import resolve
 
-    loaded: dict[tuple[object, ...], tuple[TaskSpec, DemoSet]] = {}
+    loaded: dict[tuple[object, ...], RunSpec] = {}
     found = []
     for recipe in recipe_list:
-        key = (recipe.task, recipe.action_noise, recipe.demos, recipe.method.name, recipe.device)
-        if key not in loaded:
-            resolve_device(recipe.device)
-            loaded[key] = load_task_demos(recipe, datasets)
-        found.append(loaded[key])
+        key = (recipe.task, recipe.action_noise, recipe.demos, recipe.method.name,
+               state_normalizer_of(recipe.method), recipe.device, recipe.precision)
+        spec = loaded.get(key)
+        if spec is None:
+            spec = loaded[key] = resolve(recipe, datasets)
+        found.append(replace(spec, recipe=recipe))
     return found
 
 
@@ -84,11 +85,11 @@ def train_recipe(recipe_path: Path, sets: list[str], seeds: int | None, start_se
                  else [seed] if seed is not None else recipe.seeds)
     if collect_missing:
         ensure_demos(recipe, where.datasets, where.command)
-    (inputs,) = check_before_launch([recipe], where.datasets)  # before any progress bar, log or run
+    (spec,) = check_before_launch([recipe], where.datasets)  # before any progress bar, log or run
     workers = min(where.jobs or launch.default_jobs(len(seed_list)), len(seed_list))
     say_plan(recipe, len(seed_list), workers, where.runs)
     if workers == 1 and where.launcher == "local":
-        _train_in_process(recipe, seed_list, where, inputs)
+        _train_in_process(spec, seed_list, where)
         return
     for s in seed_list:
         _note_other_writers(where.runs / recipe.name, s)
@@ -162,8 +163,7 @@ def _noting_other_writers(seed: int) -> Callable[[RunDir], None]:
     return note
 
 
-def _train_in_process(recipe: Recipe, seed_list: list[int], where: Where,
-                      inputs: tuple[TaskSpec, DemoSet]) -> None:
+def _train_in_process(spec: RunSpec, seed_list: list[int], where: Where) -> None:
     from difo_cli.stopping import at_safe_point, requested, stop_on_signals
     from difo_cli.workflows.training import train as train_one
 
@@ -174,9 +174,9 @@ def _train_in_process(recipe: Recipe, seed_list: list[int], where: Where,
                 stop = at_safe_point(None)
                 stop.message = f"before seed {s} started (those before it finished); train it with --seed {s}"
                 raise stop
-            with training_bar(f"seed {s}", recipe.budget.total) as show:
-                run, result = train_one(recipe, s, where.runs, where.datasets, where.command, show,
-                                        on_run_created=_noting_other_writers(s), inputs=inputs)
+            with training_bar(f"seed {s}", spec.recipe.budget.total) as show:
+                run, result = train_one(spec, s, where.runs, where.command, show,
+                                        on_run_created=_noting_other_writers(s))
             console.print(f"seed {s}: {run.path}")
             results.append((s, run, result))
     print_results(results, "final evaluation")

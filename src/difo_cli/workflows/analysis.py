@@ -15,7 +15,8 @@ from difo_cli.methods.base import Discriminator, NextStateSampler, make_normaliz
 from difo_cli.methods.registry import METHODS
 from difo_cli.runs import RunDir, load_tensors
 from difo_cli.workflows.inputs import load_task_demos, task_of
-from difo_cli.workflows.process import resolve_device, seed_everything
+from difo_cli.workflows.process import seed_everything
+from difo_cli.workflows.spec import resolve
 
 
 def generate_from_run(
@@ -64,9 +65,9 @@ def load_discriminator(
         raise RunError(f"{run.path}: method {recipe.method.name} learns no reward or discriminator; "
                        "give a run of a discriminator method (difo, gaifo, …)")
     weights = run.checkpoint_file(checkpoint, "discriminator.pt")
-    task, demos = load_task_demos(recipe, datasets_root)
+    spec = resolve(recipe, datasets_root)
+    task, demos, device = spec.task, spec.demos, spec.device
     config = recipe.method.model_copy(update=overrides or {})
-    device = resolve_device(recipe.device)
     normalizer = make_normalizer(task.obs_space, None, state_normalizer_of(config))
     model = METHODS[recipe.method.name].build(config, task.obs_space, normalizer)
     state = load_tensors(weights, device)

@@ -11,68 +11,34 @@ from pathlib import Path
 import torch
 
 from difo_cli import recipes
-from difo_cli.data import DemoSet
-from difo_cli.envs.registry import TaskSpec
 from difo_cli.errors import RunError, WriteError
-from difo_cli.methods.context import Precision, ProgressFn, RunSink, Schedule, TrainContext, Trainer
+from difo_cli.methods.context import ProgressFn, RunSink, Trainer
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 from difo_cli.rl.evaluation import EvalResult
 from difo_cli.runs import RunDir
 from difo_cli.stopping import RunStopped
 from difo_cli.versions import git_revision
-from difo_cli.workflows.inputs import load_task_demos
-from difo_cli.workflows.process import resolve_device, seed_everything
+from difo_cli.workflows.process import seed_everything
+from difo_cli.workflows.spec import RunSpec, resolve
 
 Budget = tuple[str, int]  # ("env_steps" or "batches", the total)
 
 
-def schedule_of(recipe: Recipe) -> Schedule:
-    return Schedule(recipe.budget.total, recipe.budget.unit, recipe.log_every, recipe.eval.every,
-                    recipe.eval.episodes, recipe.eval.deterministic, recipe.checkpoint.every,
-                    tuple(recipe.checkpoint.at_fractions))
+def make_trainer(spec: RunSpec, seed: int, sink: RunSink | None = None,
+                 progress: ProgressFn | None = None) -> Trainer:
+    """The spec's method's trainer for ``seed``, given only what it needs of the recipe and the run."""
+    recipe = spec.recipe
+    return METHODS[recipe.method.name].trainer(recipe.method, spec.context(seed, sink, progress))
 
 
-def fast_bf16(device: str) -> bool:
-    """bf16 matmuls run fast here: a CPU with AMX, or a CUDA device of compute capability 8+."""
-    if device == "cuda":
-        return torch.cuda.is_bf16_supported() and torch.cuda.get_device_capability()[0] >= 8
-    amx = getattr(torch.cpu, "_is_amx_tile_supported", None)
-    return bool(amx and amx())
-
-
-def resolve_precision(precision: str, device: str, task: TaskSpec) -> Precision:
-    """``auto``: bf16 for vector tasks where bf16 is fast (the MLP U-Net's passes ran 3× faster on
-    this project's AMX CPU, and learning was unchanged: docs/benchmarks.md, issue 14); fp32 for
-    pixels (the 2D U-Net's small convolutions gained nothing) and elsewhere."""
-    if precision == "auto":
-        return "bf16" if fast_bf16(device) and not task.pixels else "fp32"
-    return "bf16" if precision == "bf16" else "fp32"
-
-
-def make_trainer(
-    recipe: Recipe, task: TaskSpec, demos: DemoSet, seed: int, device: str, sink: RunSink | None = None,
-    progress: ProgressFn | None = None, precision: Precision | None = None,
-) -> Trainer:
-    """The recipe's method's trainer, given only what it needs of the recipe and the run
-    (``precision``: as resolved for the run, by default from the recipe on this device)."""
-    precision = precision or resolve_precision(recipe.precision, device, task)
-    ctx = TrainContext(task, demos, recipe.rl, seed, device, schedule_of(recipe), precision, recipe.compile,
-                       sink, progress)
-    return METHODS[recipe.method.name].trainer(recipe.method, ctx)
-
-
-def _prepare(recipe: Recipe) -> str:
-    """Per-process settings of a training run; returns its device."""
-    device = resolve_device(recipe.device)
-    if recipe.precision == "bf16" and device == "cuda" and not torch.cuda.is_bf16_supported():
-        raise RunError("recipe key 'precision' is 'bf16' but this CUDA device has no bf16; use fp32")
-    if recipe.torch_threads:
-        torch.set_num_threads(recipe.torch_threads)
+def apply_process_settings(spec: RunSpec) -> None:
+    """What a training process sets before it builds anything."""
+    if spec.recipe.torch_threads:
+        torch.set_num_threads(spec.recipe.torch_threads)
     # Weights that L2 decay or tiny gradients push below 1e-38 become subnormal, and CPU matmuls
     # on them run several times slower (BCO's policy slowed 2× within 20 iterations); flush them.
     torch.set_flush_denormal(True)
-    return device
 
 
 def _record_failure(run: RunDir, err: BaseException) -> None:
@@ -116,24 +82,21 @@ def _run_trainer(run: RunDir, learn: Callable[[], EvalResult], trainer: Trainer)
 
 
 def train(
-    recipe: Recipe, seed: int, runs_root: Path, datasets_root: Path, command: str,
-    progress: ProgressFn | None = None, on_run_created: Callable[[RunDir], None] | None = None,
-    inputs: tuple[TaskSpec, DemoSet] | None = None,
+    spec: RunSpec, seed: int, runs_root: Path, command: str, progress: ProgressFn | None = None,
+    on_run_created: Callable[[RunDir], None] | None = None,
 ) -> tuple[RunDir, EvalResult]:
-    """Train ``recipe`` with ``seed`` into a new run directory; ``inputs``: its task and demos
-    as :func:`load_task_demos` gave them already (one load for every seed of a command)."""
-    device = _prepare(recipe)
-    task, demos = inputs if inputs is not None else load_task_demos(recipe, datasets_root)
-    run = RunDir.create(runs_root, recipe, seed, command, device)
+    """Train ``spec`` with ``seed`` into a new run directory."""
+    apply_process_settings(spec)
+    recipe, demos = spec.recipe, spec.demos
+    run = RunDir.create(runs_root, recipe, seed, command, spec.device)
     if on_run_created is not None:
         on_run_created(run)
-    precision = resolve_precision(recipe.precision, device, task)
-    run.update_meta(precision=precision, torch_threads=torch.get_num_threads(),
+    run.update_meta(precision=spec.precision, torch_threads=torch.get_num_threads(),
                     demos={"dataset": recipe.demos.dataset, "n_trajectories": len(demos.trajectories),
                            "n_transitions": demos.n_transitions, "metadata": demos.metadata})
     try:
         seed_everything(seed)
-        trainer = make_trainer(recipe, task, demos, seed, device, run, progress, precision)
+        trainer = make_trainer(spec, seed, run, progress)
     except BaseException as err:
         _record_failure(run, err)
         raise
@@ -172,22 +135,21 @@ def resume(run: RunDir, datasets_root: Path, command: str, progress: ProgressFn 
     recipe = _check_resumable(run, budget)
     notice = run.check_resume_point()  # everything checked before anything is written
     meta, seed = run.meta(), run.seed()
-    device = _prepare(recipe)
-    task, demos = load_task_demos(recipe, datasets_root)
+    recorded = meta.get("precision")  # what the run trained with, whatever this device would pick
+    spec = resolve(recipe, datasets_root, precision=recorded if recorded in ("fp32", "bf16") else None)
+    apply_process_settings(spec)
     run.lock()  # from here on this process writes the run, and no other
     trainer: Trainer | None = None
     try:
-        recipe = _check_resumable(run, budget)  # what another process may have done before we held the lock
+        if _check_resumable(run, budget) != recipe:  # another process extended it before we held the lock
+            raise RunError(f"{run.path} changed while this resume started; run the command again")
         meta = run.meta()
         point, reached = run.resume_point_step(), run.progress()
         if point < reached:
             notice = "; ".join(filter(None, [notice, (
                 f"the resume point is at {point:,} {recipe.budget.unit.replace('_', ' ')} of the "
                 f"{reached:,} the run reached: the rows after it are trained again")]))
-        recorded = meta.get("precision")  # what the run trained with, whatever this device would pick
-        precision = (recorded if recorded in ("fp32", "bf16")
-                     else resolve_precision(recipe.precision, device, task))
-        trainer = make_trainer(recipe, task, demos, seed, device, run, progress, precision)
+        trainer = make_trainer(spec, seed, run, progress)
         if notice is not None:
             run.log(notice)
             if on_notice is not None:
