@@ -27,7 +27,8 @@ from pathlib import Path
 import torch
 
 from difo_cli import recipes
-from difo_cli.rl.agents import build_agent, make_vec_env
+from difo_cli.rl.agents import make_vec_env
+from difo_cli.rl.backends import build_agent
 from difo_cli.workflows.process import resolve_device, seed_everything
 from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import make_trainer

@@ -7,7 +7,8 @@ import torch
 
 from difo_cli.envs.registry import get_task
 from difo_cli.methods.resume import agent_state, restore_agent
-from difo_cli.rl.agents import PPOConfig, RunningObsNorm, SACConfig, build_agent, derived_seed, make_vec_env
+from difo_cli.rl.agents import PPOConfig, RunningObsNorm, SACConfig, derived_seed, make_vec_env
+from difo_cli.rl.backends import build_agent
 
 SINE = get_task("sine")
 SMALL_SAC = SACConfig(net_arch=[16, 16], n_envs=4, learning_starts=32, buffer_size=2_000, batch_size=32,
@@ -76,3 +77,24 @@ def test_ppo_samples_actions_with_the_initial_std_it_is_given() -> None:
             sampled = agent.policy(obs)[0]  # the rollout's actions, before SB3 clips them to the bounds
         assert abs(float(sampled.std()) - np.exp(log_std)) < 0.05 * np.exp(log_std)
     venv.close()
+
+
+def test_a_supervised_policy_is_no_rl_algorithm_and_starts_as_ppo_would_build_it() -> None:
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    from difo_cli.rl.agents import SupervisedPolicyConfig
+
+    config = SupervisedPolicyConfig(net_arch=[16, 16], n_envs=2)
+    agent = build_agent(config, make_vec_env(SINE, 2, 3), 3, "cpu")
+    assert not isinstance(agent, BaseAlgorithm) and not hasattr(agent, "learn")
+    # The policy PPO builds from the same seed (how BC's and BCO's policies were hosted before):
+    # the same weights, so the same runs.
+    kwargs = {"net_arch": [16, 16], "optimizer_kwargs": {"fused": True}, "activation_fn": torch.nn.Tanh,
+              "features_extractor_class": RunningObsNorm}
+    ppo = PPO("MlpPolicy", make_vec_env(SINE, 2, 3), n_steps=2, batch_size=2, policy_kwargs=kwargs, seed=3,
+              verbose=0)
+    ours, theirs = agent.policy.state_dict(), ppo.policy.state_dict()
+    assert ours.keys() == theirs.keys() and all(torch.equal(ours[k], theirs[k]) for k in ours)
+    obs = agent.get_env().reset()
+    assert agent.predict(obs, deterministic=True)[0].shape == (2, *agent.get_env().action_space.shape)

@@ -17,7 +17,8 @@ from difo_cli.methods.bc import actor_parameters, bc_loss
 from difo_cli.methods.bco import BCOTrainer, InverseDynamics, fit_inverse_dynamics, r2_score
 from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 from difo_cli.methods.difo_na import DifoNaConfig, DifoNaReward
-from difo_cli.rl.agents import SupervisedPolicyConfig, build_agent, make_vec_env
+from difo_cli.rl.agents import SupervisedPolicyConfig, make_vec_env
+from difo_cli.rl.backends import build_agent
 from difo_cli.workflows.inputs import load_task_demos
 from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import make_trainer
@@ -29,9 +30,9 @@ def test_bco_inverse_model_recovers_pointmaze_actions(datasets_root: Path) -> No
     the actions of later, held-out transitions with R² > 0.9."""
     recipe = recipes.load(ROOT / "recipes/pointmaze/bco.yaml",
                           ["demos.n_trajectories=3", "method.inverse_lr=1e-3", "device=cpu"])
-    _, demos = load_task_demos(recipe, datasets_root)
-    assert not demos.has_actions
-    trainer = make_trainer(recipe, get_task("pointmaze"), demos, 0, "cpu", None, None)
+    spec = resolve(recipe, datasets_root, "cpu")
+    assert not spec.demos.has_actions
+    trainer = make_trainer(spec, 0)
     assert isinstance(trainer, BCOTrainer)
     try:
         torch.manual_seed(0)

@@ -20,7 +20,8 @@ from difo_cli.envs.sine import expert_curve
 from difo_cli.methods import iq_learn
 from difo_cli.methods.base import TransitionBatch
 from difo_cli.methods.iq_learn import IQLearnConfig, IQLearnSAC, IQLearnTrainer, iq_critic_loss
-from difo_cli.rl.agents import AgentClasses, SACConfig, build_agent
+from difo_cli.rl.agents import AgentClasses, SACConfig
+from difo_cli.rl.backends import build_agent
 from difo_cli.runs import RunDir
 from difo_cli.workflows import training
 from difo_cli.workflows.spec import resolve

@@ -32,7 +32,8 @@ def test_two_seeds_of_difo_train_look_the_task_up_twice_and_load_the_demos_once(
     lookups = counting(monkeypatch, inputs, "get_task")
     loads = counting(monkeypatch, data, "load_demos")
     where = Where(tmp_path / "runs", ROOT / "datasets", "pytest", jobs=1)
-    train_recipe(SMOKE / "sine-gaifo.yaml", ["budget.env_steps=64", "eval.every=64"], 2, 0, None, False, where)
+    train_recipe(SMOKE / "sine-gaifo.yaml", ["budget.env_steps=64", "eval.every=64"], 2, 0, None, False,
+                 where)
     assert len(list((tmp_path / "runs" / "smoke-sine-gaifo").glob("*/meta.json"))) == 2
     assert len(loads) == 1
     assert len(lookups) <= 2  # the task, and the task its demos were recorded for

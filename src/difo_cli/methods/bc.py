@@ -25,7 +25,8 @@ from torch import nn
 from difo_cli.methods.base import MethodSettings
 from difo_cli.methods.context import ResumePoint, TrainContext
 from difo_cli.methods.recording import Recorder
-from difo_cli.rl.agents import build_agent, make_vec_env
+from difo_cli.rl.agents import make_vec_env
+from difo_cli.rl.backends import build_agent, supervised
 from difo_cli.rl.evaluation import EvalResult
 
 
@@ -91,15 +92,16 @@ class BCTrainer:
         if not ctx.demos.has_actions:
             raise ValueError("bc needs demos with actions")
         self.config, self.total_batches = config, ctx.schedule.total
-        self.venv = make_vec_env(ctx.task, ctx.rl.n_envs, ctx.seed)  # gives the policy its spaces
-        self.agent = build_agent(ctx.rl, self.venv, ctx.seed, ctx.device)
+        rl = supervised(ctx.rl, "bc")
+        self.venv = make_vec_env(ctx.task, rl.n_envs, ctx.seed)  # gives the policy its spaces
+        self.agent = build_agent(rl, self.venv, ctx.seed, ctx.device)
         trajectories = ctx.demos.trajectories
         obs = np.concatenate([t.obs[:-1] for t in trajectories])
         acts = np.concatenate([t.acts for t in trajectories if t.acts is not None])
         self.obs = torch.as_tensor(obs, device=ctx.device)  # pixels stay uint8
         self.acts = torch.as_tensor(acts.reshape(len(acts), -1), dtype=torch.float32, device=ctx.device)
         self.generator = torch.Generator().manual_seed(ctx.seed)
-        self.fitter = BCFitter(self.agent.policy, self.config.lr, self.config.ent_weight,  # type: ignore[arg-type]
+        self.fitter = BCFitter(self.agent.policy, self.config.lr, self.config.ent_weight,
                                self.config.l2_weight)
         self.recorder = Recorder(ctx)
         self.sums: dict[str, float] = defaultdict(float)  # batch-weighted stats since the last row

@@ -34,7 +34,8 @@ from difo_cli.methods.base import MethodSettings, Normalizer, ObsSpace, input_ne
 from difo_cli.methods.bc import BCFitter
 from difo_cli.methods.context import ResumePoint, TrainContext
 from difo_cli.methods.recording import RESUME_STREAM, Recorder, mean_or_nan
-from difo_cli.rl.agents import build_agent, derived_seed, make_vec_env
+from difo_cli.rl.agents import derived_seed, make_vec_env
+from difo_cli.rl.backends import build_agent, supervised
 from difo_cli.rl.evaluation import EvalResult
 
 
@@ -127,9 +128,10 @@ def r2_score(pred: torch.Tensor, target: torch.Tensor) -> float:
 class BCOTrainer:
     def __init__(self, config: BCOConfig, ctx: TrainContext) -> None:
         self.config, self.total_steps, self.seed = config, ctx.schedule.total, ctx.seed
-        n_envs, device = ctx.rl.n_envs, ctx.device
+        rl = supervised(ctx.rl, "bco")
+        n_envs, device = rl.n_envs, ctx.device
         self.venv = make_vec_env(ctx.task, n_envs, ctx.seed)
-        self.agent = build_agent(ctx.rl, self.venv, ctx.seed, device)
+        self.agent = build_agent(rl, self.venv, ctx.seed, device)
         pairs = ctx.demos.obs_pairs()
         self.expert_obs = torch.as_tensor(pairs.obs, device=device)
         self.expert_next_obs = torch.as_tensor(pairs.next_obs, device=device)
@@ -140,7 +142,7 @@ class BCOTrainer:
         self.inverse_optimizer = torch.optim.Adam(self.inverse.parameters(), lr=config.inverse_lr, fused=True)
         self.buffer = AgentTransitionBuffer(config.buffer_capacity(self.total_steps, n_envs), obs, act_dim,
                                             device)
-        self.fitter = BCFitter(self.agent.policy, config.lr, config.ent_weight,  # type: ignore[arg-type]
+        self.fitter = BCFitter(self.agent.policy, config.lr, config.ent_weight,
                                config.l2_weight)
         self.generator = torch.Generator().manual_seed(ctx.seed)
         self.n_envs = n_envs

@@ -94,8 +94,8 @@ from difo_cli.methods.online import OnlineTrainer
 from difo_cli.methods.recording import Recorder
 from difo_cli.methods.resume import replay_state, restore_replay
 from difo_cli.methods.reward_sources import RewardSource
-from difo_cli.rl.agents import AgentClasses, SACConfig, build_agent, make_vec_env
-from difo_cli.rl.backends import sac
+from difo_cli.rl.agents import AgentClasses, SACConfig, make_vec_env
+from difo_cli.rl.backends import build_agent, sac
 
 
 class IQLearnConfig(MethodSettings):

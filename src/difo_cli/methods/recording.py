@@ -12,14 +12,13 @@ from dataclasses import dataclass
 from typing import Any, NoReturn, Protocol
 
 import numpy as np
-from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 from torch import nn
 
 from difo_cli import stopping
 from difo_cli.methods.context import Progress, ResumePoint, TrainContext
 from difo_cli.methods.resume import restore_rng, rng_state
-from difo_cli.rl.agents import derived_seed, make_vec_env
+from difo_cli.rl.agents import Agent, derived_seed, make_vec_env
 from difo_cli.rl.evaluation import EvalResult, evaluate
 
 EVAL_STREAM = 1  # derived_seed(seed, EVAL_STREAM) seeds the evaluation envs
@@ -31,7 +30,7 @@ class Recorded(Protocol):
     its metrics since the last row, its resume point, and its training-episode statistics."""
 
     @property
-    def agent(self) -> BaseAlgorithm: ...
+    def agent(self) -> Agent: ...
 
     def checkpoint_modules(self) -> dict[str, nn.Module]: ...
 

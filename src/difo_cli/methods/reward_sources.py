@@ -24,8 +24,8 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from difo_cli.methods.base import Discriminator, FrozenReward
 from difo_cli.methods.resume import replay_state, restore_replay, restore_ring, ring_state
-from difo_cli.rl.agents import AgentClasses, PPOConfig, RLConfig, SACConfig, build_agent
-from difo_cli.rl.backends import BACKENDS, backend_of, online
+from difo_cli.rl.agents import AgentClasses, PPOConfig, RLConfig, SACConfig
+from difo_cli.rl.backends import ONLINE, backend_of, build_agent, online
 from difo_cli.rl.relabel import RelabelingReplayBuffer, RewardFn
 from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv
 
@@ -176,6 +176,6 @@ def reward_source(discriminator: Discriminator, venv: VecEnv, rl: RLConfig, rewa
     config = online(rl, "adversarial training")
     if isinstance(discriminator, FrozenReward):
         return FrozenPretrainedReward(venv, config, discriminator, reward, seed, device, classes)
-    if BACKENDS[config.algo].rewards_at == "replay":
+    if ONLINE[config.algo].rewards_at == "replay":
         return ReplayRelabelling(venv, cast(SACConfig, config), reward, seed, device, classes)
     return CollectionTimeReward(venv, cast(PPOConfig, config), reward, seed, device, classes)

@@ -1,23 +1,26 @@
-"""SB3 agents built from a recipe's ``rl`` block."""
+"""The RL settings of a recipe's ``rl`` block, and the parts every agent difo builds shares: its
+policy's setup, its observation normaliser, its envs (the agents themselves: ``rl/backends.py``)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Protocol
 
 import numpy as np
 import torch
 from gymnasium import spaces
 from pydantic import BaseModel, ConfigDict, Field
-from stable_baselines3 import PPO, SAC
-from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3 import SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.preprocessing import get_flattened_obs_dim, is_image_space
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.type_aliases import PolicyPredictor
+from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor
 from stable_baselines3.sac.policies import SACPolicy
-from torch import nn
 
 from difo_cli.envs.registry import TaskSpec, env_factory
 
@@ -159,54 +162,63 @@ class AgentClasses:
         return self == AgentClasses()
 
 
-def build_agent(
-    config: SACConfig | PPOConfig | SupervisedPolicyConfig, venv: VecEnv, seed: int, device: str,
-    replay_buffer_class: type[ReplayBuffer] = ReplayBuffer, classes: AgentClasses | None = None,
-) -> SAC | PPO:
-    """An SB3 agent that logs nowhere (difo writes its own metrics).
+class Agent(PolicyPredictor, Protocol):
+    """What difo asks of any agent it built: act (evaluation, films), its policy (checkpoints)
+    and the envs it was built on."""
 
-    ``replay_buffer_class`` and ``classes`` are SAC's; PPO gets its rewards from the env it is
-    given and takes no other classes. A
-    supervised policy is hosted by a PPO object that is never asked to learn, for its
-    ``predict`` and its policy class. Image observations get SB3's ``CnnPolicy`` (NatureCNN,
-    pixels / 255, as the paper's CarRacing), with ``net_arch`` after the 512 CNN features;
-    vector observations go through :class:`RunningObsNorm` when ``normalize_obs``.
-    """
-    classes = classes or AgentClasses()
-    if not classes.is_default and not isinstance(config, SACConfig):
-        raise ValueError(f"this method's agent is a SAC variant; rl.algo {config.algo} cannot host it")
+    @property
+    def policy(self) -> BasePolicy: ...
+
+    def get_env(self) -> VecEnv | None: ...
+
+
+def policy_setup(config: SACConfig | PPOConfig | SupervisedPolicyConfig, venv: VecEnv,
+                 extra: dict[str, Any]) -> tuple[Literal["CnnPolicy", "MlpPolicy"], dict[str, Any]]:
+    """SB3's policy for the observations, and the keyword arguments every backend's policy takes.
+    Image observations get SB3's ``CnnPolicy`` (NatureCNN, pixels / 255, as the paper's
+    CarRacing), with ``net_arch`` after the 512 CNN features; vector observations go through
+    :class:`RunningObsNorm` when ``normalize_obs``."""
     pixels = is_image_space(venv.observation_space)
-    policy = "CnnPolicy" if pixels else "MlpPolicy"
     # Fused Adam: one kernel per step instead of one per parameter tensor (CPU and CUDA).
-    kwargs: dict[str, Any] = {"net_arch": list(config.net_arch), "optimizer_kwargs": {"fused": True},
-                              **classes.policy_kwargs}
+    kwargs: dict[str, Any] = {"net_arch": list(config.net_arch), "optimizer_kwargs": {"fused": True}, **extra}
     if config.normalize_obs and not pixels:
         kwargs["features_extractor_class"] = RunningObsNorm
-    agent: SAC | PPO
-    if isinstance(config, SACConfig):
-        agent = classes.sac_class(
-            classes.policy_class or policy, venv, learning_rate=config.lr, buffer_size=config.buffer_size,
-            learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
-            gamma=config.gamma, train_freq=(config.train_freq, "step"),
-            gradient_steps=config.gradient_steps, ent_coef=config.ent_coef,
-            replay_buffer_class=replay_buffer_class, policy_kwargs=kwargs, seed=seed,
-            device=device, verbose=0,
-        )
-    elif isinstance(config, SupervisedPolicyConfig):
-        kwargs["activation_fn"] = {"tanh": nn.Tanh, "relu": nn.ReLU}[config.activation]
-        agent = PPO(policy, venv, n_steps=2, batch_size=2, policy_kwargs=kwargs,
-                    seed=seed, device=device, verbose=0)
-    else:
-        kwargs["log_std_init"] = config.log_std_init
-        agent = PPO(
-            policy, venv, learning_rate=config.lr, n_steps=config.n_steps,
-            batch_size=config.batch_size, n_epochs=config.n_epochs, gamma=config.gamma,
-            gae_lambda=config.gae_lambda, clip_range=config.clip_range, ent_coef=config.ent_coef,
-            vf_coef=config.vf_coef, max_grad_norm=config.max_grad_norm, policy_kwargs=kwargs,
-            seed=seed, device=device, verbose=0,
-        )
+    return ("CnnPolicy" if pixels else "MlpPolicy"), kwargs
+
+
+def quiet(agent: BaseAlgorithm) -> None:
+    """An SB3 agent that logs nowhere (difo writes its own metrics)."""
     agent.set_logger(Logger(folder=None, output_formats=[]))
-    return agent
+
+
+PPO_DEFAULT_LR = 3e-4  # what PPO gives the policy it builds, when not told otherwise
+
+
+class SupervisedAgent:
+    """A policy its method fits itself (BC, BCO): SB3's ``ActorCriticPolicy`` (PPO's), with no RL
+    algorithm behind it. It is seeded and built as PPO builds its policy, so its initial weights
+    are the ones PPO would draw, and it acts as an SB3 agent does."""
+
+    def __init__(self, venv: VecEnv, seed: int, device: str, policy_class: type[ActorCriticPolicy],
+                 kwargs: dict[str, Any]) -> None:
+        set_random_seed(seed, using_cuda=torch.device(device).type == "cuda")
+        venv.action_space.seed(seed)
+        venv.seed(seed)
+        self.env = venv
+        self._policy = policy_class(venv.observation_space, venv.action_space, lambda _: PPO_DEFAULT_LR,
+                                    **kwargs).to(device)
+
+    @property
+    def policy(self) -> ActorCriticPolicy:
+        return self._policy
+
+    def get_env(self) -> VecEnv:
+        return self.env
+
+    def predict(self, observation: np.ndarray | dict[str, np.ndarray],
+                state: tuple[np.ndarray, ...] | None = None, episode_start: np.ndarray | None = None,
+                deterministic: bool = False) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        return self._policy.predict(observation, state, episode_start, deterministic)
 
 
 def derived_seed(seed: int, *stream: int) -> int:

@@ -5,8 +5,8 @@ from __future__ import annotations
 from typing import Any, NamedTuple
 
 import numpy as np
-from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.type_aliases import PolicyPredictor
 from stable_baselines3.common.vec_env import VecEnv
 
 
@@ -18,7 +18,7 @@ class EvalResult(NamedTuple):
     n_episodes: int
 
 
-def evaluate(agent: BaseAlgorithm, venv: VecEnv, n_episodes: int, deterministic: bool) -> EvalResult:
+def evaluate(agent: PolicyPredictor, venv: VecEnv, n_episodes: int, deterministic: bool) -> EvalResult:
     """Mean true return and success over ``n_episodes`` (success read at each episode's end;
     NaN for tasks without a success flag)."""
     successes: list[bool] = []

@@ -7,13 +7,13 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.type_aliases import PolicyPredictor
 
 from difo_cli.envs.registry import TaskSpec, make_env
 from difo_cli.errors import RunError
 
 
-def record_videos(agent: BaseAlgorithm, spec: TaskSpec, out_dir: Path, prefix: str, n_episodes: int,
+def record_videos(agent: PolicyPredictor, spec: TaskSpec, out_dir: Path, prefix: str, n_episodes: int,
                   deterministic: bool, seed: int) -> list[Path]:
     """Write ``<prefix>-ep<i>.mp4`` for each episode (first frame after reset, one per step)."""
     probe = make_env(spec)

@@ -4,20 +4,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
 from difo_cli.errors import RunError, clip
 from difo_cli.methods.registry import METHODS
-from difo_cli.rl.agents import build_agent, make_vec_env
-from difo_cli.rl.backends import for_evaluation
+from difo_cli.rl.agents import Agent, make_vec_env
+from difo_cli.rl.backends import build_agent, for_evaluation
 from difo_cli.rl.evaluation import EvalResult, evaluate
 from difo_cli.runs import RunDir, load_tensors
 from difo_cli.workflows.inputs import task_of
 from difo_cli.workflows.process import resolve_device
 
 
-def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) -> BaseAlgorithm:
+def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) -> Agent:
     """The run's agent with ``checkpoints/<checkpoint>/policy.pt``, on fresh seeded envs
     (``agent.get_env()``; close it when done)."""
     recipe = run.recipe()
@@ -43,7 +42,7 @@ def load_policy(run: RunDir, checkpoint: str, n_envs: int = 1, seed: int = 0) ->
     return agent
 
 
-def agent_envs(agent: BaseAlgorithm) -> VecEnv:
+def agent_envs(agent: Agent) -> VecEnv:
     """The envs ``load_policy`` built the agent on (the caller closes them)."""
     venv = agent.get_env()
     if venv is None:
