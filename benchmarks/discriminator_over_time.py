@@ -17,7 +17,7 @@ import argparse
 import math
 from pathlib import Path
 
-from difo_cli.analysis.rundata import RunFiles, find_runs
+from difo_cli.runfiles.layout import RunFiles, find_runs
 
 COLUMNS = {
     "disc/accuracy": ("accuracy", "{:.2f}"),

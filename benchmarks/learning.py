@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 
 
 def main() -> None:

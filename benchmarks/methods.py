@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from difo_cli.methods.registry import METHODS
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 
 ROOT = Path(__file__).resolve().parents[1]
 

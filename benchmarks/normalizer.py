@@ -17,11 +17,12 @@ from pathlib import Path
 
 import torch
 
+from difo_cli.engine.adversarial import ExpertSampler
 from difo_cli.envs.rollout import random_policy_pairs
-from difo_cli.methods.adversarial import ExpertSampler
-from difo_cli.methods.base import StateNormalizer, TransitionBatch
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import load
+from difo_cli.rewards.nets import TransitionBatch
+from difo_cli.rewards.normalizers import StateNormalizer
 from difo_cli.workflows.inputs import load_task_demos
 
 ROOT = Path(__file__).resolve().parents[1]

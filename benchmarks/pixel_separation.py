@@ -17,11 +17,11 @@ from pathlib import Path
 
 import torch
 
+from difo_cli.engine.offline import fit_offline
 from difo_cli.envs.rollout import random_policy_pairs
-from difo_cli.methods.base import make_normalizer
-from difo_cli.methods.offline import fit_offline
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import load
+from difo_cli.rewards.normalizers import make_normalizer
 from difo_cli.workflows.inputs import load_task_demos
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -20,7 +20,7 @@ import torch
 from scipy.stats import spearmanr
 
 from difo_cli.envs.rollout import rollout_pairs
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows.analysis import load_discriminator
 from difo_cli.workflows.evaluation import load_policy
 

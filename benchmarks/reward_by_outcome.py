@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from difo_cli.rl.reward_wrapper import LearnedRewardVecEnv
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows.analysis import load_discriminator
 from difo_cli.workflows.evaluation import agent_envs, load_policy
 from difo_cli.workflows.process import seed_everything

@@ -35,17 +35,17 @@ from difo_cli.workflows.training import make_trainer
 
 WHERE = {  # backend: {label: (file suffix, function)}
     "sac": {
-        "discriminator steps": ("methods/adversarial.py", "train_discriminator"),
+        "discriminator steps": ("engine/adversarial.py", "train_discriminator"),
         "reward relabelling (one call per round)": ("rl/relabel.py", "_relabel"),
         "SAC gradient steps": ("sac/sac.py", "train"),
         "rollouts (env steps, policy, callback)": ("common/off_policy_algorithm.py", "collect_rollouts"),
         "final 1-episode evaluation": ("rl/evaluation.py", "evaluate"),
     },
     "ppo": {
-        "discriminator steps": ("methods/adversarial.py", "train_discriminator"),
+        "discriminator steps": ("engine/adversarial.py", "train_discriminator"),
         "PPO epochs": ("ppo/ppo.py", "train"),
         "rollouts (env steps, policy, callback)": ("common/on_policy_algorithm.py", "collect_rollouts"),
-        "learned rewards": ("methods/adversarial.py", "reward"),
+        "learned rewards": ("engine/adversarial.py", "reward"),
         "final 1-episode evaluation": ("rl/evaluation.py", "evaluate"),
     },
 }

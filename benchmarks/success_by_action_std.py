@@ -18,7 +18,7 @@ from pathlib import Path
 import torch
 
 from difo_cli.rl.evaluation import evaluate
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows.evaluation import agent_envs, load_policy
 from difo_cli.workflows.process import seed_everything
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from difo_cli.engine.resume import agent_state, restore_agent
 from difo_cli.envs.registry import get_task
-from difo_cli.methods.resume import agent_state, restore_agent
 from difo_cli.rl.agents import PPOConfig, RunningObsNorm, SACConfig, derived_seed, make_vec_env
 from difo_cli.rl.backends import build_agent
 

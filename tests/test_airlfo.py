@@ -5,7 +5,8 @@ from torch import nn
 
 from difo_cli.data import ObsSpace
 from difo_cli.methods.airlfo import AirlfoConfig, AirlfoDiscriminator
-from difo_cli.methods.base import StateNormalizer, TransitionBatch
+from difo_cli.rewards.nets import TransitionBatch
+from difo_cli.rewards.normalizers import StateNormalizer
 
 
 def linear(weights: list[float]) -> nn.Linear:

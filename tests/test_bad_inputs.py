@@ -631,7 +631,7 @@ def test_json_listing() -> None:
 def test_results_table_prints_the_whole_run_path(capsys: pytest.CaptureFixture[str]) -> None:
     from difo_cli.cli.render import print_results
     from difo_cli.rl.evaluation import EvalResult
-    from difo_cli.runs import RunDir
+    from difo_cli.runfiles.rundir import RunDir
 
     path = Path("runs/pointmaze-umaze-difo/pointmaze-umaze__difo__s0__20260101-000000")
     results = [(s, RunDir(path), EvalResult(-1.0, 0.1, 0.5, 300.0, 50)) for s in (0, 1)]

@@ -5,9 +5,10 @@ import torch
 import torch.nn.functional as F
 
 from difo_cli.data import ObsSpace
-from difo_cli.methods.base import StateNormalizer, TransitionBatch
 from difo_cli.methods.gaifo import GaifoConfig, GaifoDiscriminator
 from difo_cli.methods.waifo import WaifoConfig, WaifoCritic
+from difo_cli.rewards.nets import TransitionBatch
+from difo_cli.rewards.normalizers import StateNormalizer
 
 
 def batch(n: int, shift: float = 0.0) -> TransitionBatch:

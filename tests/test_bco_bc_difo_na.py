@@ -9,14 +9,15 @@ from conftest import ROOT, SMOKE
 
 from difo_cli import recipes
 from difo_cli.data import ObsSpace
+from difo_cli.engine.adversarial import AdversarialTrainer
 from difo_cli.envs.registry import get_task
 from difo_cli.errors import RecipeError
-from difo_cli.methods.adversarial import AdversarialTrainer
-from difo_cli.methods.base import StateNormalizer, TransitionBatch
 from difo_cli.methods.bc import actor_parameters, bc_loss
 from difo_cli.methods.bco import BCOTrainer, InverseDynamics, fit_inverse_dynamics, r2_score
 from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 from difo_cli.methods.difo_na import DifoNaConfig, DifoNaReward
+from difo_cli.rewards.nets import TransitionBatch
+from difo_cli.rewards.normalizers import StateNormalizer
 from difo_cli.rl.agents import SupervisedPolicyConfig, make_vec_env
 from difo_cli.rl.backends import build_agent
 from difo_cli.workflows.inputs import load_task_demos

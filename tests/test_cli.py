@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from difo_cli.cli import app
 from difo_cli.methods.registry import METHODS
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 
 runner = CliRunner()
 

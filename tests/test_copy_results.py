@@ -12,13 +12,14 @@ from typer.testing import CliRunner
 
 from difo_cli import recipes
 from difo_cli.cli import app
-from difo_cli.runs import RESULT_FILES
+from difo_cli.runfiles.rundir import RESULT_FILES
 from difo_cli.workflows import training
+from difo_cli.workflows.spec import resolve
 
 
 def test_copies_of_record_hold_the_small_files_and_replace_the_earlier_copy(tmp_path: Path) -> None:
-    run, _ = training.train(recipes.load(SMOKE / "sine-difo.yaml", FIXED), 0, tmp_path / "runs",
-                            ROOT / "datasets", "pytest")
+    run, _ = training.train(resolve(recipes.load(SMOKE / "sine-difo.yaml", FIXED), ROOT / "datasets"), 0,
+                            tmp_path / "runs", "pytest")
     to = tmp_path / "results"
     done = CliRunner().invoke(app, ["copy-results", str(tmp_path / "runs"), "--to", str(to)])
     assert done.exit_code == 0, done.output

@@ -16,8 +16,8 @@ from typer.testing import CliRunner
 from difo_cli.analysis.curves import collect_curves, summary_table
 from difo_cli.analysis.levels import Levels, from_file, from_options
 from difo_cli.analysis.plots import learning_curves_figure
-from difo_cli.analysis.rundata import find_runs
 from difo_cli.cli import app
+from difo_cli.runfiles.layout import find_runs
 
 RECIPE = {
     "format_version": 1, "name": "pointmaze-difo", "task": "pointmaze",
@@ -163,12 +163,13 @@ def test_bad_levels_are_one_line(tmp_path: Path, args: list[str], levels_yaml: s
 
 
 def test_plotting_modules_import_no_training_code() -> None:
-    modules = ", ".join(f"difo_cli.analysis.{m}" for m in ("curves", "plots", "rundata", "levels", "paper",
-                                                           "comparison", "report"))
+    modules = ", ".join(["difo_cli.runfiles.layout", *(f"difo_cli.analysis.{m}" for m in (
+        "curves", "plots", "levels", "paper", "comparison", "report"))])
     code = (f"import sys, {modules}\n"
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('torch', 'stable_baselines3')"
-            " or m.startswith(('difo_cli.recipes', 'difo_cli.runs', 'difo_cli.methods', 'difo_cli.rl',"
-            " 'difo_cli.envs', 'difo_cli.workflows'))))")
+            " or m.startswith(('difo_cli.recipes', 'difo_cli.runfiles.rundir', 'difo_cli.methods',"
+            " 'difo_cli.rl', 'difo_cli.engine', 'difo_cli.rewards', 'difo_cli.envs',"
+            " 'difo_cli.workflows'))))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "[]", result.stdout
 

@@ -19,14 +19,14 @@ from typer.testing import CliRunner
 from difo_cli import recipes
 from difo_cli.cli import app
 from difo_cli.data import ObsPairs
+from difo_cli.engine.context import ResumePoint
+from difo_cli.engine.recording import EVAL_STREAM, RESUME_STREAM
 from difo_cli.envs.sine import MAX_STEP, SineEnv, expert_curve
 from difo_cli.errors import RecipeError
-from difo_cli.methods.base import StateNormalizer
-from difo_cli.methods.context import ResumePoint
 from difo_cli.methods.depo import DePOPolicy, DePOTrainer, idm_loss, planner_loss
-from difo_cli.methods.recording import EVAL_STREAM, RESUME_STREAM
+from difo_cli.rewards.normalizers import StateNormalizer
 from difo_cli.rl.agents import derived_seed
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows import training
 from difo_cli.workflows.evaluation import load_policy
 from difo_cli.workflows.spec import resolve

@@ -6,8 +6,9 @@ import torch
 import torch.nn.functional as F
 
 from difo_cli.data import ObsPairs, ObsSpace
-from difo_cli.methods.base import StateNormalizer, TransitionBatch
 from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
+from difo_cli.rewards.nets import TransitionBatch
+from difo_cli.rewards.normalizers import StateNormalizer
 
 
 def make(dim: int = 2, **kw: object) -> DifoDiscriminator:

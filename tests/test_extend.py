@@ -18,8 +18,9 @@ from typer.testing import CliRunner
 from difo_cli import recipes
 from difo_cli.cli import app
 from difo_cli.errors import RecipeError
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows import training
+from difo_cli.workflows.spec import resolve
 
 DATASETS = ROOT / "datasets"
 SINE = SMOKE / "sine-difo.yaml"
@@ -27,7 +28,7 @@ SINE = SMOKE / "sine-difo.yaml"
 
 def finished(tmp_path: Path, *overrides: str) -> RunDir:
     recipe = recipes.load(SINE, [*FIXED, "checkpoint.at_fractions=[]", *overrides])
-    run, _ = training.train(recipe, 0, tmp_path / "runs", DATASETS, "pytest")
+    run, _ = training.train(resolve(recipe, DATASETS), 0, tmp_path / "runs", "pytest")
     return run
 
 
@@ -109,7 +110,7 @@ def test_a_sweep_point_at_a_larger_budget_extends_the_runs_of_the_point_before(t
 
     from test_launch import difo
 
-    from difo_cli.sweeps import load_spec, plan
+    from difo_cli.launching.sweeps import load_spec, plan
 
     runs = tmp_path / "runs"
     spec = spec_at(tmp_path, 256, 384)
@@ -137,7 +138,7 @@ def test_a_sweep_point_at_a_larger_budget_extends_the_runs_of_the_point_before(t
 
 
 def test_a_point_of_the_same_name_must_grow_its_budget(tmp_path: Path) -> None:
-    from difo_cli.sweeps import grid_points, load_spec
+    from difo_cli.launching.sweeps import grid_points, load_spec
 
     spec = spec_at(tmp_path, 384, 256)
     with pytest.raises(RecipeError, match="not past the 384 before it"):
@@ -145,13 +146,13 @@ def test_a_point_of_the_same_name_must_grow_its_budget(tmp_path: Path) -> None:
 
 
 def test_sweep_status_says_where_each_run_stands_and_what_the_next_sweep_does(tmp_path: Path) -> None:
-    from difo_cli.sweeps import load_spec, plan, status
+    from difo_cli.launching.sweeps import load_spec, plan, status
 
     runs = tmp_path / "runs"
     extra = [*FIXED, "checkpoint.at_fractions=[]"]
     recipe = recipes.load(SINE, [*extra, "budget.env_steps=256"])
-    done, _ = training.train(recipe, 0, runs, DATASETS, "pytest")
-    stopped, _ = training.train(recipe, 2, runs, DATASETS, "pytest")
+    done, _ = training.train(resolve(recipe, DATASETS), 0, runs, "pytest")
+    stopped, _ = training.train(resolve(recipe, DATASETS), 2, runs, "pytest")
     stopped.update_meta(status="stopped")
     path = tmp_path / "spec.yaml"
     path.write_text(f"format_version: 1\nname: growing\nrecipes:\n"
@@ -183,7 +184,8 @@ def test_a_dry_run_plans_around_a_run_another_sweep_is_training(tmp_path: Path) 
 
     runs = tmp_path / "runs"
     extra = [*FIXED, "checkpoint.at_fractions=[]"]
-    run, _ = training.train(recipes.load(SINE, [*extra, "budget.env_steps=256"]), 0, runs, DATASETS, "pytest")
+    run, _ = training.train(resolve(recipes.load(SINE, [*extra, "budget.env_steps=256"]), DATASETS), 0, runs,
+                            "pytest")
     run.update_meta(status="running", host=socket.gethostname(), pid=os.getpid())  # as if a sweep ran it
     spec = spec_at(tmp_path, 256, 384)
     shown = CliRunner().invoke(app, ["sweep", str(spec), "--dry-run", "--runs", str(runs),

@@ -24,11 +24,13 @@ from conftest import ROOT, SMOKE
 from test_launch import difo, workers_of
 from typer.testing import CliRunner
 
-from difo_cli import recipes, stopping
+from difo_cli import recipes
 from difo_cli.cli import app
 from difo_cli.errors import RunError
-from difo_cli.runs import RunDir
+from difo_cli.runfiles import stopping
+from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows import training
+from difo_cli.workflows.spec import resolve
 
 DATASETS = ROOT / "datasets"
 TIMING = {"wall_s", "train/steps_per_s"}
@@ -133,8 +135,8 @@ def test_sigterm_stops_a_run_at_a_resume_point_and_resume_goes_on(tmp_path: Path
     assert "stopped" in listed.output
 
     twin = RunDir(Path(shutil.copytree(run.path, tmp_path / "twin" / run.path.name)))
-    whole, _ = training.train(recipes.load(SINE, [*FIXED, *overrides]), 0, tmp_path / "whole", DATASETS,
-                              "pytest")
+    whole, _ = training.train(resolve(recipes.load(SINE, [*FIXED, *overrides]), DATASETS), 0,
+                              tmp_path / "whole", "pytest")
     done = subprocess.run(difo("train", "--resume", str(run.path)), cwd=ROOT, capture_output=True,
                           text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
@@ -197,7 +199,7 @@ def test_a_ppo_run_stopped_between_safe_points_writes_the_point_it_holds(
         pytest.skip("signal handlers need the main thread")
     recipe = recipes.load(SINE, [*FIXED, PPO_SINE, "budget.env_steps=512", "checkpoint.every=100000",
                                  "eval.every=128"])
-    whole, _ = training.train(recipe, 0, tmp_path / "whole", DATASETS, "pytest")
+    whole, _ = training.train(resolve(recipe, DATASETS), 0, tmp_path / "whole", "pytest")
 
     if during == "rollout":
         step_wait, vec_steps = LearnedRewardVecEnv.step_wait, [0]
@@ -222,7 +224,7 @@ def test_a_ppo_run_stopped_between_safe_points_writes_the_point_it_holds(
     start = time.monotonic()
     with stopping.stop_on_signals(grace_s=30 if during == "rollout" else 0.5), \
             pytest.raises(stopping.RunStopped) as stop:
-        training.train(recipe, 0, tmp_path / "runs", DATASETS, "pytest")
+        training.train(resolve(recipe, DATASETS), 0, tmp_path / "runs", "pytest")
     monkeypatch.undo()
     (run,) = RunDir.find(tmp_path / "runs")
     assert run.meta()["status"] == "stopped"
@@ -347,7 +349,7 @@ import json, resource, sys, torch
 from pathlib import Path
 from difo_cli import recipes
 from difo_cli.errors import WriteError
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 
 run = RunDir.create(Path(sys.argv[1]), recipes.load(Path(sys.argv[2])), 0, "pytest", "cpu")
 row = {"env_steps": 64, "train/return_mean": -0.5}
@@ -415,7 +417,7 @@ def test_a_full_disk_while_a_dataset_is_written(tmp_path: Path) -> None:
 def resumable(tmp_path_factory: pytest.TempPathFactory) -> RunDir:
     """A run with resume points at 256 (previous) and 512 (newest) that failed at its end, 640,
     as it wrote the resume point there."""
-    from difo_cli.methods.recording import Recorder
+    from difo_cli.engine.recording import Recorder
 
     def fail(*_: Any) -> None:
         raise RuntimeError("a failure at the end of training")
@@ -425,7 +427,7 @@ def resumable(tmp_path_factory: pytest.TempPathFactory) -> RunDir:
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(Recorder, "save_last_resume_point", fail)
         with pytest.raises(RuntimeError, match="end of training"):
-            training.train(recipe, 0, root, DATASETS, "pytest")
+            training.train(resolve(recipe, DATASETS), 0, root, "pytest")
     (run,) = RunDir.find(root)
     assert run.status() == "failed"
     return run
@@ -492,7 +494,7 @@ def test_a_run_another_process_writes_is_refused(resumable: RunDir, tmp_path: Pa
     holder = subprocess.Popen([sys.executable, "-c", textwrap.dedent(f"""
         import sys, time
         from pathlib import Path
-        from difo_cli.runs import RunDir
+        from difo_cli.runfiles.rundir import RunDir
         RunDir(Path({str(run.path)!r})).lock()
         print("locked", flush=True)
         time.sleep(120)

@@ -80,7 +80,7 @@ def test_plot_reward_refuses_vector_tasks(datasets_root: Path, tmp_path: Path) -
 
 
 def test_reward_stability_table(datasets_root: Path, tmp_path: Path) -> None:
-    from difo_cli.runs import RunDir
+    from difo_cli.runfiles.rundir import RunDir
     from difo_cli.workflows.analysis import reward_stability
 
     run = train_smoke("sine-difo", datasets_root, tmp_path)

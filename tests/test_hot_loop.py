@@ -12,7 +12,7 @@ import pytest
 import torch
 
 from difo_cli import recipes
-from difo_cli.methods.adversarial import AdversarialTrainer
+from difo_cli.engine.adversarial import AdversarialTrainer
 from difo_cli.rl.agents import SACConfig
 from difo_cli.rl.relabel import RelabelingReplayBuffer
 from difo_cli.workflows.spec import resolve

@@ -18,11 +18,11 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from difo_cli import recipes
 from difo_cli.envs.sine import expert_curve
 from difo_cli.methods import iq_learn
-from difo_cli.methods.base import TransitionBatch
 from difo_cli.methods.iq_learn import IQLearnConfig, IQLearnSAC, IQLearnTrainer, iq_critic_loss
+from difo_cli.rewards.nets import TransitionBatch
 from difo_cli.rl.agents import AgentClasses, SACConfig
 from difo_cli.rl.backends import build_agent
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows import training
 from difo_cli.workflows.spec import resolve
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from conftest import ROOT, SMOKE
 
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 
 
 def difo(*args: str) -> list[str]:

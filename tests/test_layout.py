@@ -8,39 +8,49 @@ from conftest import ROOT
 
 SRC = ROOT / "src" / "difo_cli"
 
-# package (or module) -> difo_cli modules it may import
+# package, or module of a package split by job (SPLIT) -> the difo_cli parts it may import
+SPLIT = {"runfiles", "launching"}
 ALLOWED = {
+    "errors": set(),
+    "versions": set(),
     "diffusion": set(),
-    "data": {"errors", "files"},
-    "files": {"errors"},
-    "stopping": set(),
-    "envs": {"envs", "data", "errors", "files", "versions"},
+    "data": {"errors", "runfiles.files"},
+    "runfiles.files": {"errors"},
+    "runfiles.stopping": set(),
+    # the run-file format, read without training code (analysis reads runs of any age with it)
+    "runfiles.layout": {"errors"},
+    "runfiles.rundir": {"recipes", "runfiles.files", "runfiles.layout", "errors", "versions"},
+    "envs": {"envs", "data", "errors", "runfiles.files", "versions"},
     "rl": {"rl", "envs", "data", "errors"},
-    # methods get a narrow TrainContext and a RunSink: never the recipe or the run directory
-    "methods": {"methods", "diffusion", "rl", "data", "envs", "errors", "stopping"},
+    "rewards": {"rewards", "data", "diffusion"},
+    # the engine and the methods get a narrow TrainContext and a RunSink: never the recipe or the
+    # run directory
+    "engine": {"engine", "rewards", "rl", "data", "envs", "errors", "runfiles.stopping"},
+    "methods": {"methods", "engine", "rewards", "diffusion", "rl", "data", "envs", "errors"},
     "recipes": {"errors", "methods", "rl"},
-    "runs": {"recipes", "analysis", "errors", "files", "versions"},
-    "generation": {"data", "envs", "methods"},
-    "workflows": {"workflows", "data", "envs", "errors", "files", "methods", "recipes", "rl", "runs",
-                  "generation", "stopping", "versions"},
+    "workflows": {"workflows", "data", "envs", "errors", "engine", "methods", "recipes", "rewards", "rl",
+                  "runfiles.files", "runfiles.rundir", "runfiles.stopping", "versions"},
+    "launching.jobs": {"engine", "errors", "recipes", "rl", "runfiles.rundir", "runfiles.stopping",
+                       "workflows"},
+    "launching.sweeps": {"analysis", "errors", "recipes", "runfiles.files", "runfiles.rundir"},
     # reading and drawing run files, the paper's curves and the report read plain data, never
     # training code, so runs of any age read, plot and report (ANALYSIS: the direction inside)
-    "analysis": {"analysis", "errors", "files"},
+    "analysis": {"analysis", "errors", "runfiles.files", "runfiles.layout"},
 }
+MAX_ROOT_MODULES = 4  # the rest of the package root is grouped by job into packages
 
 # inside difo_cli.analysis: module -> the analysis modules it may import
 ANALYSIS = {
     "text": set(),
     "stats": set(),
     "levels": set(),
-    "rundata": set(),
     "paper": set(),
     "recipe_keys": set(),
-    "curves": {"levels", "paper", "recipe_keys", "rundata", "stats", "text"},
-    "comparison": {"curves", "levels", "paper", "recipe_keys", "rundata", "text"},
+    "curves": {"levels", "paper", "recipe_keys", "stats", "text"},
+    "comparison": {"curves", "levels", "paper", "recipe_keys", "text"},
     "claims": {"comparison", "curves", "stats", "text"},
     "plots": {"claims", "curves", "stats"},
-    "report": {"claims", "comparison", "curves", "levels", "paper", "plots", "rundata", "stats", "text"},
+    "report": {"claims", "comparison", "curves", "levels", "paper", "plots", "stats", "text"},
 }
 # Third-party packages that train, simulate or validate recipes: the analysis package imports none
 # of them, not even inside a function (its modules are imported without them in a fresh process
@@ -60,17 +70,27 @@ def difo_imports(path: Path) -> set[str]:
     for node in ast.walk(ast.parse(path.read_text())):
         names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
         if isinstance(node, ast.ImportFrom) and node.module:
-            names = ([f"difo_cli.{a.name}" for a in node.names if is_module(a.name)]
-                     if node.module == "difo_cli" else [node.module])
-        found |= {n.split(".")[1] for n in names if n.startswith("difo_cli.")}
+            below = node.module.removeprefix("difo_cli").lstrip(".")
+            names = [f"{node.module}.{a.name}" if is_module(f"{below}.{a.name}".lstrip(".")) else node.module
+                     for a in node.names]
+            if node.module == "difo_cli":  # a name defined in the package itself (its version)
+                names = [n for n in names if n != "difo_cli"]
+        found |= {_part(n) for n in names if n.startswith("difo_cli.")}
     return found
+
+
+def _part(dotted: str) -> str:
+    """``difo_cli.runfiles.rundir.RunDir`` → ``runfiles.rundir``; ``difo_cli.rl.agents`` → ``rl``."""
+    parts = dotted.split(".")[1:]
+    return ".".join(parts[:2]) if parts[0] in SPLIT and len(parts) > 1 else parts[0]
 
 
 @pytest.mark.parametrize("layer", sorted(ALLOWED))
 def test_layer_imports(layer: str) -> None:
-    paths = [SRC / f"{layer}.py"] if (SRC / f"{layer}.py").exists() else sorted((SRC / layer).rglob("*.py"))
+    where = SRC.joinpath(*layer.split("."))
+    paths = [where.with_suffix(".py")] if where.with_suffix(".py").exists() else sorted(where.rglob("*.py"))
     for path in paths:
-        extra = difo_imports(path) - ALLOWED[layer]
+        extra = difo_imports(path) - ALLOWED[layer] - {layer}
         assert not extra, f"{path.relative_to(SRC)} imports {extra}"
 
 
@@ -176,3 +196,18 @@ def test_no_module_outside_rl_asks_which_algorithm_an_agent_or_config_is() -> No
                     and _names(node.args[1]) & BACKEND_TYPES):  # type: ignore[attr-defined]
                 found.append(f"{path.relative_to(SRC)}:{node.lineno}")
     assert not found, f"isinstance on an agent or RL config outside rl/: {found}"
+
+
+def layer_of(path: Path) -> str:
+    parts = path.relative_to(SRC).with_suffix("").parts
+    if len(parts) == 1:
+        return parts[0]
+    return ".".join(parts[:2]) if parts[0] in SPLIT and parts[1] != "__init__" else parts[0]
+
+
+def test_every_module_is_in_a_layer_and_the_root_keeps_at_most_four_modules() -> None:
+    unchecked = {"cli", "__init__", "__main__"}  # the top, and the package's own files
+    strays = {layer_of(p) for p in SRC.rglob("*.py")} - set(ALLOWED) - unchecked - SPLIT
+    assert not strays, f"add {strays} to ALLOWED"
+    root = sorted(p.stem for p in SRC.glob("*.py") if p.stem not in ("__init__", "__main__"))
+    assert len(root) <= MAX_ROOT_MODULES, f"{len(root)} modules at the package root: {root}; group them"

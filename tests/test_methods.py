@@ -11,9 +11,10 @@ from conftest import ROOT, SMOKE
 from difo_cli import recipes
 from difo_cli.data import ObsPairs, ObsSpace
 from difo_cli.errors import DataError
-from difo_cli.methods.base import FrozenReward, StateNormalizer, TransitionBatch
 from difo_cli.methods.registry import METHODS
-from difo_cli.runs import RunDir
+from difo_cli.rewards.nets import FrozenReward, TransitionBatch
+from difo_cli.rewards.normalizers import StateNormalizer
+from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows.evaluation import load_policy
 from difo_cli.workflows.inputs import load_task_demos
 from difo_cli.workflows.spec import resolve
@@ -118,9 +119,13 @@ SMALL_NETS = {"hidden": [32, 32], "potential_hidden": [16], "units": [64, 64], "
 SHIFT = 0.2  # expert s' = s + SHIFT, agent s' = s − SHIFT, s uniform in [−1, 1]²
 
 
-def shifted(n: int, shift: float, gen: torch.Generator) -> TransitionBatch:
-    obs = torch.rand(n, 2, generator=gen) * 2 - 1
+def shifted(n: int, shift: float, gen: torch.Generator, device: str = "cpu") -> TransitionBatch:
+    obs = (torch.rand(n, 2, generator=gen) * 2 - 1).to(device)
     return TransitionBatch(obs, obs + shift)
+
+
+DEVICES = ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(not torch.cuda.is_available(),
+                                                                 reason="no CUDA device visible"))]
 
 
 def small_config(name: str) -> Any:
@@ -128,18 +133,19 @@ def small_config(name: str) -> Any:
     return config_cls(**{k: v for k, v in SMALL_NETS.items() if k in config_cls.model_fields})
 
 
+@pytest.mark.parametrize("device", DEVICES)
 @pytest.mark.parametrize("name", DISCRIMINATOR_METHODS)
-def test_discriminator_learns_to_reward_expert_transitions_above_agent_ones(name: str) -> None:
+def test_discriminator_learns_to_reward_expert_transitions_above_agent_ones(name: str, device: str) -> None:
     """Every registered discriminator, trained by its own loss on fixed batches of a separable
     2-D task, rewards held-out expert transitions above agent ones: swapped expert/agent labels
     or a flipped reward sign fail here. A frozen expert-only reward (DIFO-NA) trains on the
     expert batch alone, and must score the agent's off-manifold transitions lower."""
     gen = torch.Generator().manual_seed(0)
     torch.manual_seed(0)
-    expert, agent = shifted(256, SHIFT, gen), shifted(256, -SHIFT, gen)
-    pairs = ObsPairs(expert.obs.numpy(), expert.next_obs.numpy(), np.zeros(256, bool))
+    expert, agent = shifted(256, SHIFT, gen, device), shifted(256, -SHIFT, gen, device)
+    pairs = ObsPairs(expert.obs.cpu().numpy(), expert.next_obs.cpu().numpy(), np.zeros(256, bool))
     config = small_config(name)
-    disc = METHODS[name].build(config, ObsSpace((2,)), StateNormalizer.from_pairs(pairs))
+    disc = METHODS[name].build(config, ObsSpace((2,)), StateNormalizer.from_pairs(pairs)).to(device)
     opt = torch.optim.Adam(disc.parameters(), lr=3e-3)
     losses = []
     for _ in range(300):  # a frozen reward's pre-training sees the expert batch alone
@@ -153,7 +159,7 @@ def test_discriminator_learns_to_reward_expert_transitions_above_agent_ones(name
     first, last = sum(losses[:10]) / 10, sum(losses[-10:]) / 10
     assert last < first - 0.1 * abs(first), (first, last)
     disc.eval()
-    held_out_expert, held_out_agent = shifted(512, SHIFT, gen), shifted(512, -SHIFT, gen)
+    held_out_expert, held_out_agent = shifted(512, SHIFT, gen, device), shifted(512, -SHIFT, gen, device)
     with torch.no_grad():  # diffusion rewards are noisy: average 8 reward-time draws
         r_expert, r_agent = (torch.stack([disc.reward(b.obs, b.next_obs) for _ in range(8)]).mean(0)
                              for b in (held_out_expert, held_out_agent))

@@ -15,12 +15,13 @@ import pytest
 import torch
 from conftest import ROOT
 
+from difo_cli.engine.adversarial import ExpertSampler
+from difo_cli.engine.offline import fit_offline, mean_reward
 from difo_cli.envs.rollout import random_policy_pairs
-from difo_cli.methods.adversarial import ExpertSampler
-from difo_cli.methods.base import FrozenReward, StateNormalizer, TransitionBatch, make_normalizer
-from difo_cli.methods.offline import fit_offline, mean_reward
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import load
+from difo_cli.rewards.nets import FrozenReward, TransitionBatch
+from difo_cli.rewards.normalizers import StateNormalizer, make_normalizer
 from difo_cli.workflows.inputs import load_task_demos
 
 BOUND = 5.0

@@ -7,7 +7,7 @@ import pytest
 from conftest import ROOT, SMOKE
 
 from difo_cli import recipes
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import train
 

@@ -20,7 +20,6 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 from difo_cli import recipes
 from difo_cli.data import DemoSet, Trajectory
 from difo_cli.envs import sine
-from difo_cli.methods.base import StateNormalizer
 from difo_cli.methods.ot import (
     OTSAC,
     OTConfig,
@@ -31,8 +30,9 @@ from difo_cli.methods.ot import (
     ot_rewards,
     transport_costs,
 )
+from difo_cli.rewards.normalizers import StateNormalizer
 from difo_cli.rl.agents import SACConfig
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows import training
 from difo_cli.workflows.spec import resolve
 

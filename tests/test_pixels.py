@@ -12,9 +12,10 @@ from difo_cli.data import ObsSpace, load_demos
 from difo_cli.diffusion.unet2d import ConditionalUNet2D, center_crop, random_crop, random_resized_crop
 from difo_cli.envs.collect import EXPERTS
 from difo_cli.envs.registry import get_task, make_env
-from difo_cli.methods.base import PixelNormalizer, TransitionBatch
 from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 from difo_cli.methods.registry import METHODS
+from difo_cli.rewards.nets import TransitionBatch
+from difo_cli.rewards.normalizers import PixelNormalizer
 from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import train
 

@@ -22,7 +22,7 @@ def test_shipped_recipes_validate_and_round_trip(path: Path, tmp_path: Path) -> 
 
 @pytest.mark.parametrize("path", SWEEPS, ids=lambda p: p.name)
 def test_shipped_sweeps_expand_to_valid_recipes(path: Path) -> None:
-    from difo_cli.sweeps import grid_points, load_spec
+    from difo_cli.launching.sweeps import grid_points, load_spec
 
     spec = load_spec(path)
     points = grid_points(spec, path)
@@ -92,7 +92,7 @@ def test_a_sweep_entry_brings_its_own_overrides_and_seeds(tmp_path: Path) -> Non
     """An entry ``{recipe, set, seeds}`` (issue 31: one budget per task): its overrides go into
     its points' recipes and names (a budget in their recipes only), its seeds replace the
     spec's; a plain path keeps the spec's."""
-    from difo_cli.sweeps import grid_points, load_spec, plan
+    from difo_cli.launching.sweeps import grid_points, load_spec, plan
 
     spec_path = tmp_path / "spec.yaml"
     spec_path.write_text(
@@ -115,8 +115,8 @@ def test_a_sweep_refuses_to_skip_or_resume_a_run_of_another_recipe(tmp_path: Pat
     """A finished run of a sweep point is skipped only if it ran the recipe the sweep resolves
     now (where it ran, e.g. its torch threads, aside); one from before the recipe file was edited
     is a clear error, not a silent skip."""
-    from difo_cli.runs import RunDir
-    from difo_cli.sweeps import grid_points, load_spec, plan
+    from difo_cli.launching.sweeps import grid_points, load_spec, plan
+    from difo_cli.runfiles.rundir import RunDir
 
     spec_path = tmp_path / "spec.yaml"
     spec_path.write_text(f"format_version: 1\nname: edited\nrecipes: [{SMOKE / 'sine-difo.yaml'}]\n"

@@ -22,8 +22,8 @@ from difo_cli.analysis import paper
 from difo_cli.analysis.curves import collect_curves
 from difo_cli.analysis.plots import learning_curves_figure
 from difo_cli.analysis.report import MARKER
-from difo_cli.analysis.rundata import RunFiles, find_runs
 from difo_cli.cli import app
+from difo_cli.runfiles.layout import RunFiles, find_runs
 
 RESULTS = ROOT / "docs" / "results"
 EVAL_HEADER = "env_steps,return_mean,return_std,success_rate,length_mean,wall_s\n"
@@ -375,8 +375,9 @@ for args in (["report", {str(tmp_path / "runs")!r}, "--out", {str(tmp_path / "re
         app(args=args)
     except SystemExit as end:
         assert end.code in (0, None), (args, end.code)
-print(sorted(m for m in sys.modules if m.startswith(("difo_cli.recipes", "difo_cli.runs", "difo_cli.methods",
-                                                     "difo_cli.rl", "difo_cli.envs", "difo_cli.workflows"))))
+print(sorted(m for m in sys.modules if m.startswith((
+    "difo_cli.recipes", "difo_cli.runfiles.rundir", "difo_cli.methods", "difo_cli.engine", "difo_cli.rewards",
+    "difo_cli.rl", "difo_cli.envs", "difo_cli.workflows"))))
 """
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
     assert result.returncode == 0, result.stderr

@@ -49,8 +49,8 @@ def test_history_keeps_only_the_latest_transitions() -> None:
 
 
 def test_history_state_holds_the_filled_rows_only_and_restores_them() -> None:
-    from difo_cli.methods.resume import restore_ring, ring_state
-    from difo_cli.methods.reward_sources import HISTORY_ARRAYS
+    from difo_cli.engine.resume import restore_ring, ring_state
+    from difo_cli.engine.reward_sources import HISTORY_ARRAYS
     from difo_cli.rl.reward_wrapper import TransitionHistory
 
     def filled(capacity: int, rows: int) -> TransitionHistory:

@@ -16,8 +16,9 @@ from conftest import ROOT
 from difo_cli import recipes
 from difo_cli.data import ObsSpace
 from difo_cli.errors import RecipeError
-from difo_cli.methods.base import StateNormalizer, TransitionBatch, WideningMinMaxNormalizer, make_normalizer
 from difo_cli.methods.registry import METHODS
+from difo_cli.rewards.nets import TransitionBatch
+from difo_cli.rewards.normalizers import StateNormalizer, WideningMinMaxNormalizer, make_normalizer
 from difo_cli.workflows.analysis import load_discriminator
 from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import train

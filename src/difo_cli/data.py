@@ -18,7 +18,7 @@ from typing import Any, NamedTuple, TypeVar
 import numpy as np
 
 from difo_cli.errors import DataError, clip, shorten
-from difo_cli.files import atomic_dir, atomic_save_npz
+from difo_cli.runfiles.files import atomic_dir, atomic_save_npz
 
 FORMAT_VERSION = 1
 MAX_NPZ_BYTES = 16 * 2**30  # uncompressed: a compressed .npz bomb would otherwise fill memory

@@ -29,9 +29,9 @@ from difo_cli.analysis import paper
 from difo_cli.analysis.curves import EXPERT, Curve, collect_curves, one_run_per_seed, paper_of, recipe_label
 from difo_cli.analysis.levels import Levels
 from difo_cli.analysis.recipe_keys import counted, flat_keys
-from difo_cli.analysis.rundata import RunFiles
 from difo_cli.analysis.text import steps_text
 from difo_cli.errors import DifoError, RunError
+from difo_cli.runfiles.layout import RunFiles
 
 # Our curve is averaged over this many of the paper's logging intervals before the budget.
 SMOOTHING_POINTS = 5

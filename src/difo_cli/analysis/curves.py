@@ -1,7 +1,7 @@
 """Learning curves from run directories: every seed's values grouped by task and recipe, on a
 common step grid, with final and (oracle) best values and the expert's level from the demos'
 metadata and any reference levels given (:mod:`difo_cli.analysis.levels`). Reads run files as plain data
-(:mod:`difo_cli.analysis.rundata`) and imports no training code, so runs of any age plot.
+(:mod:`difo_cli.runfiles.layout`) and imports no training code, so runs of any age plot.
 
 Two sources (``curve``):
 
@@ -31,10 +31,10 @@ import numpy as np
 from difo_cli.analysis import paper
 from difo_cli.analysis.levels import Levels
 from difo_cli.analysis.recipe_keys import flat_keys
-from difo_cli.analysis.rundata import RunFiles
 from difo_cli.analysis.stats import seed_std
 from difo_cli.analysis.text import mean_std, metric_text
 from difo_cli.errors import RunError
+from difo_cli.runfiles.layout import RunFiles
 
 Metric = Literal["auto", "success", "return"]
 Source = Literal["train", "eval"]

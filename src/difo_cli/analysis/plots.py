@@ -20,7 +20,7 @@ from matplotlib.ticker import FuncFormatter
 from difo_cli.analysis.claims import Aggregate
 from difo_cli.analysis.curves import EXPERT, Curve, paper_of
 from difo_cli.analysis.stats import seed_std
-from difo_cli.files import atomic_write_bytes
+from difo_cli.runfiles.files import atomic_write_bytes
 
 
 def plot_generated(npz: Path, out: Path) -> list[str]:

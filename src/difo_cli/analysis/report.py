@@ -5,7 +5,7 @@ reference levels, the recipes' declared departures from the paper's settings, an
 run ran; an index with one line per task; and ``report.csv`` with every row as numbers.
 
 Everything is computed before anything is written, and the folder is swapped in whole
-(:func:`difo_cli.files.atomic_dir`), so a refused or failed report leaves the old one. Only a
+(:func:`difo_cli.runfiles.files.atomic_dir`), so a refused or failed report leaves the old one. Only a
 new folder or one this module wrote is replaced (its index starts with :data:`MARKER`), and no
 date is written, so the same runs give the same files."""
 
@@ -43,11 +43,11 @@ from difo_cli.analysis.comparison import (
 )
 from difo_cli.analysis.curves import EXPERT
 from difo_cli.analysis.plots import aggregates_figure, figure_bytes, learning_curves_figure
-from difo_cli.analysis.rundata import RunFiles, find_runs
 from difo_cli.analysis.stats import mean_interval, seed_std
 from difo_cli.analysis.text import number, steps_text
 from difo_cli.errors import DifoError
-from difo_cli.files import atomic_dir
+from difo_cli.runfiles.files import atomic_dir
+from difo_cli.runfiles.layout import RunFiles, find_runs
 
 MARKER = "<!-- written by `difo report` from run files: regenerate it rather than edit it -->"
 INDEX = "index.md"

@@ -15,7 +15,7 @@ import typer.core
 
 from difo_cli.cli.render import err_console, print_problem
 from difo_cli.errors import DifoError, clip
-from difo_cli.stopping import RunStopped
+from difo_cli.runfiles.stopping import RunStopped
 
 
 def _click_exceptions() -> Any:

@@ -243,7 +243,7 @@ def generate(
     """Sample next states from a DIFO run's diffusion model; save arrays and a figure."""
     with user_errors():
         from difo_cli.analysis.plots import plot_generated
-        from difo_cli.runs import RunDir
+        from difo_cli.runfiles.rundir import RunDir
         from difo_cli.workflows.analysis import generate_from_run
 
         check_checkpoint(checkpoint)
@@ -343,7 +343,7 @@ def plot_reward(
     """Fig. 6: expert pairs, generated pairs and each run's learned reward over (s, s')."""
     with user_errors():
         from difo_cli.analysis.plots import plot_reward as draw
-        from difo_cli.runs import RunDir
+        from difo_cli.runfiles.rundir import RunDir
         from difo_cli.workflows.analysis import check_reward_run, reward_landscape
 
         check_checkpoint(checkpoint)
@@ -376,7 +376,7 @@ def reward_stability(
 ) -> None:
     """Appendix table: std/mean of the reward over repeated computations, for n = 1, 2, 5, 10."""
     with user_errors():
-        from difo_cli.runs import RunDir
+        from difo_cli.runfiles.rundir import RunDir
         from difo_cli.workflows.analysis import reward_stability as measure
 
         check_checkpoint(checkpoint, at_fractions=True)

@@ -17,8 +17,8 @@ from difo_cli.analysis.text import success_or_return
 from difo_cli.cli.render import console, table
 
 if TYPE_CHECKING:
+    from difo_cli.engine.recording import Progress
     from difo_cli.envs.experts.trained import TrainingProgress
-    from difo_cli.methods.recording import Progress
 
 
 def duration(seconds: float | None) -> str:
@@ -83,7 +83,7 @@ class SeedBoard:
 
     def update(self, index: int, report: object) -> str | None:
         """Record a report; returns a log line when an evaluation is new (for non-terminals)."""
-        from difo_cli.methods.recording import Progress
+        from difo_cli.engine.recording import Progress
 
         row = self.rows[index]
         if isinstance(report, Path):

@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from difo_cli.data import DemoSet
     from difo_cli.envs.collect import CollectResult
     from difo_cli.rl.evaluation import EvalResult
-    from difo_cli.runs import RunDir
+    from difo_cli.runfiles.rundir import RunDir
 
 console = Console()
 err_console = Console(stderr=True)

@@ -8,22 +8,22 @@ import dataclasses
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from difo_cli.analysis.rundata import find_runs
 from difo_cli.analysis.text import success_or_return
 from difo_cli.cli.render import console, print_problem, print_results, print_table, table
 from difo_cli.errors import DifoError, RunError
+from difo_cli.runfiles.layout import find_runs
 
 if TYPE_CHECKING:
     from difo_cli.analysis.curves import Metric, Source
     from difo_cli.analysis.levels import Levels
-    from difo_cli.analysis.rundata import RunFiles
     from difo_cli.recipes import Recipe
-    from difo_cli.runs import RunDir
+    from difo_cli.runfiles.layout import RunFiles
+    from difo_cli.runfiles.rundir import RunDir
 
 
 def list_runs(root: Path) -> None:
     """One row per run under ``root``; a damaged run is a row that says so, and a line below."""
-    from difo_cli.runs import RunDir
+    from difo_cli.runfiles.rundir import RunDir
 
     listing = table("run", "status", "progress", "last eval", "started", "command", wrap=("command",))
     damaged = []
@@ -64,7 +64,7 @@ def evaluate_runs(run_dir: Path, episodes: int, checkpoint: str, deterministic: 
                   video_episodes: int | None) -> None:
     """Evaluate every run under ``run_dir`` from ``checkpoint`` (and record ``video_episodes``
     videos each, when given), after checking that all of them can be read."""
-    from difo_cli.runs import RunDir, load_tensors
+    from difo_cli.runfiles.rundir import RunDir, load_tensors
     from difo_cli.workflows.evaluation import evaluate_run, record_run_videos
 
     found = RunDir.find(run_dir)
@@ -105,7 +105,7 @@ def plot_runs(patterns: list[str], metric: Metric, out: Path, panels: str, label
     from difo_cli.analysis.comparison import group_runs, read_entries
     from difo_cli.analysis.curves import collect_curves, paper_of, summary_table, superseded_seeds
     from difo_cli.analysis.plots import plot_learning_curves
-    from difo_cli.files import atomic_write_bytes
+    from difo_cli.runfiles.files import atomic_write_bytes
 
     paths = _paths(patterns)
     runs = _unique_runs(paths)
@@ -177,7 +177,7 @@ def copy_run_results(patterns: list[str], to: Path) -> None:
     """Copy the small files of every run the patterns name under ``to`` (``docs/results``), each
     run's copy replacing its earlier one; checked whole before the first is copied."""
     from difo_cli.analysis.comparison import TASK_NAME
-    from difo_cli.runs import RESULT_FILES, copy_results
+    from difo_cli.runfiles.rundir import RESULT_FILES, copy_results
 
     found = list(_unique_runs(_paths(patterns)).values())
     for run in found:

@@ -1,7 +1,7 @@
 """What ``difo train`` and ``difo sweep`` orchestrate: load and check the recipes, then train
 in this process (one job) or on a launcher (several), and report the final evaluations.
 
-SIGTERM and Ctrl-C stop training with a resume point (:mod:`difo_cli.stopping`); the command
+SIGTERM and Ctrl-C stop training with a resume point (:mod:`difo_cli.runfiles.stopping`); the command
 then prints one line per stopped run saying how to continue it, and exits 128 + the signal."""
 
 from __future__ import annotations
@@ -19,11 +19,10 @@ from difo_cli.cli.progress import SeedBoard, duration, training_bar
 from difo_cli.cli.render import console, print_problem, print_results, print_table, table
 
 if TYPE_CHECKING:
-    from difo_cli import launch
-    from difo_cli.launch import SeedOutcome
+    from difo_cli.launching.jobs import SeedJob, SeedOutcome
+    from difo_cli.launching.sweeps import SweepPoint
     from difo_cli.recipes import Recipe
-    from difo_cli.runs import RunDir
-    from difo_cli.sweeps import SweepPoint
+    from difo_cli.runfiles.rundir import RunDir
     from difo_cli.workflows.spec import RunSpec
 
 
@@ -44,7 +43,7 @@ def check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> list[R
     input fails with one line before any log or run is written; recipes that differ only where
     resolving does not look (seeds, budget, the method's other settings) share one load of the
     demos."""
-    from difo_cli.methods.base import state_normalizer_of
+    from difo_cli.engine.settings import state_normalizer_of
     from difo_cli.workflows.spec import resolve
 
     loaded: dict[tuple[object, ...], RunSpec] = {}
@@ -61,8 +60,8 @@ def check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> list[R
 
 def resume_run(run_dir: Path, datasets: Path, command: str, budget: tuple[str, int] | None = None) -> None:
     """Continue a stopped run here (or extend a finished one to ``budget``), behind a progress bar."""
-    from difo_cli.runs import RunDir
-    from difo_cli.stopping import stop_on_signals
+    from difo_cli.runfiles.rundir import RunDir
+    from difo_cli.runfiles.stopping import stop_on_signals
     from difo_cli.workflows.training import resume
 
     run = RunDir.open(run_dir)
@@ -77,7 +76,8 @@ def train_recipe(recipe_path: Path, sets: list[str], seeds: int | None, start_se
                  seed: int | None, collect_missing: bool, where: Where) -> None:
     """Train the recipe for its seeds (``--seeds``/``--seed``, else the recipe's): in this
     process when one job runs at a time, else on the launcher."""
-    from difo_cli import launch, recipes
+    from difo_cli import recipes
+    from difo_cli.launching import jobs
     from difo_cli.workflows.collection import ensure_demos
 
     recipe = recipes.load(recipe_path, sets)
@@ -86,15 +86,15 @@ def train_recipe(recipe_path: Path, sets: list[str], seeds: int | None, start_se
     if collect_missing:
         ensure_demos(recipe, where.datasets, where.command)
     (spec,) = check_before_launch([recipe], where.datasets)  # before any progress bar, log or run
-    workers = min(where.jobs or launch.default_jobs(len(seed_list)), len(seed_list))
+    workers = min(where.jobs or jobs.default_jobs(len(seed_list)), len(seed_list))
     say_plan(recipe, len(seed_list), workers, where.runs)
     if workers == 1 and where.launcher == "local":
         _train_in_process(spec, seed_list, where)
         return
     for s in seed_list:
         _note_other_writers(where.runs / recipe.name, s)
-    threads = launch.threads_per_job(workers)
-    seed_jobs = [launch.SeedJob(recipe, s, where.runs.resolve(), where.datasets.resolve(), where.command,
+    threads = jobs.threads_per_job(workers)
+    seed_jobs = [jobs.SeedJob(recipe, s, where.runs.resolve(), where.datasets.resolve(), where.command,
                                 threads) for s in seed_list]
     console.print(f"{len(seed_list)} seeds on {where.launcher}" + (
         f", {workers} at a time, {threads} torch thread(s) each" if where.launcher == "local" else "")
@@ -109,7 +109,7 @@ LARGE_BUDGET = 100_000
 def say_plan(recipe: Recipe, n_seeds: int, workers: int, runs_root: Path) -> None:
     """What is about to run: the steps per seed, and the time they take at the rate an earlier
     run of the same task and method went here (under the runs root), with how to shorten it."""
-    from difo_cli.analysis.rundata import find_runs
+    from difo_cli.runfiles.layout import find_runs
 
     unit = recipe.budget.unit.replace("_", " ")
     total = recipe.budget.total
@@ -147,7 +147,7 @@ def say_plan(recipe: Recipe, n_seeds: int, workers: int, runs_root: Path) -> Non
 def _note_other_writers(folder: Path, seed: int, but: Path | None = None) -> None:
     """Say so when another process is training the same recipe and seed: each run has its own
     directory, but it may be the same command started twice."""
-    from difo_cli.runs import RunDir
+    from difo_cli.runfiles.rundir import RunDir
 
     for other, holder in RunDir.being_written(folder, seed, but):
         print_problem("note", f"seed {seed} of {folder.name} is being trained already, by {holder}, in "
@@ -164,7 +164,7 @@ def _noting_other_writers(seed: int) -> Callable[[RunDir], None]:
 
 
 def _train_in_process(spec: RunSpec, seed_list: list[int], where: Where) -> None:
-    from difo_cli.stopping import at_safe_point, requested, stop_on_signals
+    from difo_cli.runfiles.stopping import at_safe_point, requested, stop_on_signals
     from difo_cli.workflows.training import train as train_one
 
     results = []
@@ -182,11 +182,11 @@ def _train_in_process(spec: RunSpec, seed_list: list[int], where: Where) -> None
     print_results(results, "final evaluation")
 
 
-def _run_jobs(jobs: list[launch.SeedJob], labels: list[str], workers: int, where: Where
+def _run_jobs(seed_jobs: list[SeedJob], labels: list[str], workers: int, where: Where
               ) -> list[SeedOutcome]:
     """Run jobs on the local process pool or Ray, behind one live table (a line per evaluation
     when the output is not a terminal)."""
-    from difo_cli import launch
+    from difo_cli.launching import jobs
 
     board = SeedBoard(labels)
     with Live(board.table(), console=console, auto_refresh=False,
@@ -200,15 +200,15 @@ def _run_jobs(jobs: list[launch.SeedJob], labels: list[str], workers: int, where
                 console.print(line, highlight=False)
 
         if where.launcher == "ray":
-            return launch.run_ray(jobs, where.address, on_report)
-        return launch.run_local(jobs, workers, on_report)
+            return jobs.run_ray(seed_jobs, where.address, on_report)
+        return jobs.run_local(seed_jobs, workers, on_report)
 
 
 def _print_outcomes(outcomes: Sequence[SeedOutcome], labels: Sequence[str] | None = None) -> None:
     """The final-evaluation table, then one line per failed job with its log and one per stopped
     job saying how to continue it; exit 128 + the signal when the launcher was stopped by one,
     else 1 if any failed or stopped."""
-    from difo_cli.runs import RunDir
+    from difo_cli.runfiles.rundir import RunDir
 
     names = list(labels) if labels is not None else [str(o.seed) for o in outcomes]
     done = [(name, RunDir(o.run_path), o.result) for name, o in zip(names, outcomes, strict=True)
@@ -232,7 +232,7 @@ def _print_outcomes(outcomes: Sequence[SeedOutcome], labels: Sequence[str] | Non
 
 def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where) -> None:
     """Plan the sweep, print the plan, and (unless ``dry_run``) run what is not finished."""
-    from difo_cli.sweeps import check_not_swept, grid_points, hold, load_spec, plan
+    from difo_cli.launching.sweeps import check_not_swept, grid_points, hold, load_spec, plan
 
     spec = load_spec(spec_path)
     grid = grid_points(spec, spec_path, tuple(sets))  # every recipe resolved once
@@ -255,8 +255,8 @@ def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where) -> 
 def print_sweep_status(spec_path: Path, sets: list[str], where: Where) -> None:
     """Where the sweep's runs stand, and what the next ``difo sweep`` of it would do; reads
     the runs only (a sweep may be training them)."""
-    from difo_cli import launch
-    from difo_cli.sweeps import load_spec, plan, status
+    from difo_cli.launching import jobs
+    from difo_cli.launching.sweeps import load_spec, plan, status
 
     spec = load_spec(spec_path)
     points = plan(spec, spec_path, where.runs, tuple(sets), running_ok=True)
@@ -274,9 +274,9 @@ def print_sweep_status(spec_path: Path, sets: list[str], where: Where) -> None:
     counts = {s: sum(r.state == s for r in rows) for s in states}
     todo = [r for r in rows if r.remaining]
     known = [r.eta_s for r in todo if r.eta_s is not None]
-    jobs = where.jobs or launch.default_jobs(max(1, len(todo)))
+    at_once = where.jobs or jobs.default_jobs(max(1, len(todo)))
     hours = (f": ~{duration(sum(known))} of runs at their measured rates, "
-             f"~{duration(sum(known) / jobs)} at {jobs} at a time") if known else ""
+             f"~{duration(sum(known) / at_once)} at {at_once} at a time") if known else ""
     console.print(", ".join(f"{n} {s}" for s, n in counts.items() if n) + f" of {len(rows)} points; "
                   f"{sum(r.remaining for r in todo):,} steps to go in {len(todo)} of them" + hours
                   + (f" ({len(todo) - len(known)} without a rate yet)" if len(known) < len(todo) else ""),
@@ -311,12 +311,12 @@ def _print_plan(name: str, points: Sequence[SweepPoint], todo: Sequence[SweepPoi
 
 def _sweep(points: Sequence[SweepPoint], todo: Sequence[SweepPoint], where: Where) -> None:
     """Run the sweep's points that are not finished, on the launcher."""
-    from difo_cli import launch
+    from difo_cli.launching import jobs
 
-    workers = min(where.jobs or launch.default_jobs(len(todo)), len(todo))
-    threads = launch.threads_per_job(workers)
+    workers = min(where.jobs or jobs.default_jobs(len(todo)), len(todo))
+    threads = jobs.threads_per_job(workers)
     job_of = {id(pt): n for n, pt in enumerate(todo)}
-    seed_jobs = [launch.SeedJob(pt.recipe, pt.seed, where.runs.resolve(), where.datasets.resolve(),
+    seed_jobs = [jobs.SeedJob(pt.recipe, pt.seed, where.runs.resolve(), where.datasets.resolve(),
                                 where.command, threads, pt.run and pt.run.resolve(), pt.budget,
                                 None if pt.after is None else job_of[id(points[pt.after])])
                  for pt in todo]

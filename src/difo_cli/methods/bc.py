@@ -22,9 +22,9 @@ from pydantic import Field
 from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
 
-from difo_cli.methods.base import MethodSettings
-from difo_cli.methods.context import ResumePoint, TrainContext
-from difo_cli.methods.recording import Recorder
+from difo_cli.engine.context import ResumePoint, TrainContext
+from difo_cli.engine.recording import Recorder
+from difo_cli.engine.settings import MethodSettings
 from difo_cli.rl.agents import make_vec_env
 from difo_cli.rl.backends import build_agent, supervised
 from difo_cli.rl.evaluation import EvalResult

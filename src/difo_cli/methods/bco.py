@@ -30,10 +30,13 @@ import torch.nn.functional as F
 from pydantic import Field
 from torch import nn
 
-from difo_cli.methods.base import MethodSettings, Normalizer, ObsSpace, input_net, make_normalizer
+from difo_cli.data import ObsSpace
+from difo_cli.engine.context import ResumePoint, TrainContext
+from difo_cli.engine.recording import RESUME_STREAM, Recorder, mean_or_nan
+from difo_cli.engine.settings import MethodSettings
 from difo_cli.methods.bc import BCFitter
-from difo_cli.methods.context import ResumePoint, TrainContext
-from difo_cli.methods.recording import RESUME_STREAM, Recorder, mean_or_nan
+from difo_cli.rewards.nets import input_net
+from difo_cli.rewards.normalizers import Normalizer, make_normalizer
 from difo_cli.rl.agents import derived_seed, make_vec_env
 from difo_cli.rl.backends import build_agent, supervised
 from difo_cli.rl.evaluation import EvalResult

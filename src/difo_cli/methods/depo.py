@@ -90,11 +90,14 @@ from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
 from torch import nn
 
-from difo_cli.methods.adversarial import AdversarialTrainer, ExpertSampler, accumulate, as_floats
-from difo_cli.methods.base import AdversarialConfig, ObsSpace, StateNormalizer, Stats, make_normalizer, mlp
-from difo_cli.methods.context import TrainContext
+from difo_cli.data import ObsSpace
+from difo_cli.engine.adversarial import AdversarialTrainer, ExpertSampler, accumulate, as_floats
+from difo_cli.engine.context import TrainContext
+from difo_cli.engine.reward_sources import ReplayRelabelling
+from difo_cli.engine.settings import AdversarialConfig
 from difo_cli.methods.gaifo import GaifoConfig, GaifoDiscriminator
-from difo_cli.methods.reward_sources import ReplayRelabelling
+from difo_cli.rewards.nets import Stats, mlp
+from difo_cli.rewards.normalizers import StateNormalizer, make_normalizer
 from difo_cli.rl.agents import AgentClasses, SACConfig, derived_seed
 from difo_cli.rl.backends import sac
 from difo_cli.rl.relabel import uniform_indices

@@ -44,19 +44,13 @@ import torch.nn.functional as F
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 from torch import nn
 
+from difo_cli.data import ObsSpace
 from difo_cli.diffusion.mlp_unet import ConditionalMLPUNet
 from difo_cli.diffusion.schedule import NoiseSchedule
 from difo_cli.diffusion.unet2d import ConditionalUNet2D
-from difo_cli.methods.base import (
-    AdversarialConfig,
-    Discriminator,
-    Normalizer,
-    ObsSpace,
-    StateNormalizer,
-    Stats,
-    TransitionBatch,
-    bce_expert_vs_agent,
-)
+from difo_cli.engine.settings import AdversarialConfig
+from difo_cli.rewards.nets import Discriminator, Stats, TransitionBatch, bce_expert_vs_agent
+from difo_cli.rewards.normalizers import Normalizer, StateNormalizer
 
 AGENT, EXPERT = 0, 1
 

@@ -25,15 +25,9 @@ from typing import Annotated, Literal
 import torch
 from pydantic import Field
 
+from difo_cli.data import ObsSpace
 from difo_cli.diffusion.schedule import NoiseSchedule
-from difo_cli.methods.base import (
-    AdversarialConfig,
-    FrozenReward,
-    Normalizer,
-    ObsSpace,
-    Stats,
-    TransitionBatch,
-)
+from difo_cli.engine.settings import AdversarialConfig
 from difo_cli.methods.difo import (
     EXPERT,
     PixelDenoiserConfig,
@@ -43,6 +37,8 @@ from difo_cli.methods.difo import (
     next_state_given_state,
     tile,
 )
+from difo_cli.rewards.nets import FrozenReward, Stats, TransitionBatch
+from difo_cli.rewards.normalizers import Normalizer
 
 
 class DifoNaConfig(AdversarialConfig, PixelDenoiserConfig):

@@ -19,7 +19,7 @@ from typing import Annotated, Literal
 import torch
 from pydantic import Field
 
-from difo_cli.methods.base import ObsSpace
+from difo_cli.data import ObsSpace
 from difo_cli.methods.difo import DifoConfig, DifoDiscriminator
 
 

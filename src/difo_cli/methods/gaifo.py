@@ -20,7 +20,10 @@ import torch
 import torch.nn.functional as F
 from pydantic import Field
 
-from difo_cli.methods.base import AdversarialConfig, BCEDiscriminator, Normalizer, ObsSpace, input_net
+from difo_cli.data import ObsSpace
+from difo_cli.engine.settings import AdversarialConfig
+from difo_cli.rewards.nets import BCEDiscriminator, input_net
+from difo_cli.rewards.normalizers import Normalizer
 
 
 class GaifoConfig(AdversarialConfig):

@@ -87,13 +87,15 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 from torch import nn
 
-from difo_cli.methods.adversarial import ExpertSampler, accumulate, as_floats
-from difo_cli.methods.base import MethodSettings, ObsSpace, Stats, TransitionBatch
-from difo_cli.methods.context import TrainContext
-from difo_cli.methods.online import OnlineTrainer
-from difo_cli.methods.recording import Recorder
-from difo_cli.methods.resume import replay_state, restore_replay
-from difo_cli.methods.reward_sources import RewardSource
+from difo_cli.data import ObsSpace
+from difo_cli.engine.adversarial import ExpertSampler, accumulate, as_floats
+from difo_cli.engine.context import TrainContext
+from difo_cli.engine.online import OnlineTrainer
+from difo_cli.engine.recording import Recorder
+from difo_cli.engine.resume import replay_state, restore_replay
+from difo_cli.engine.reward_sources import RewardSource
+from difo_cli.engine.settings import MethodSettings
+from difo_cli.rewards.nets import Stats, TransitionBatch
 from difo_cli.rl.agents import AgentClasses, SACConfig, make_vec_env
 from difo_cli.rl.backends import build_agent, sac
 

@@ -34,7 +34,7 @@ Departures from the authors' code (difo/baselines/ot/ot.py), and why:
   ``gradient_steps`` updates), not the authors' "one episode per env, then as many updates as
   steps", so every SAC method here runs on the same loop.
 - **Inputs** are the frozen expert-range normalised states (``make_normalizer(obs,
-  demos.obs_pairs())``, methods/base.py), where the authors use raw states: a cosine cost
+  demos.obs_pairs())``, rewards/normalizers.py), where the authors use raw states: a cosine cost
   measures angles from the origin, so on raw coordinates it depends on where the task puts its
   origin and is dominated by the largest-magnitude features; the expert-range map centres
   every feature on the experts' range and gives each the same scale.
@@ -42,7 +42,7 @@ Departures from the authors' code (difo/baselines/ot/ot.py), and why:
   ``n_expert_samples``), from a seeded generator saved in resume points; the authors'
   ``np.random.choice`` draws with replacement from the global RNG, so with few demos (5 on
   OpenMicrowave) it compares fewer distinct trajectories.
-- **A resumed run** starts fresh episodes (methods/resume.py): an episode cut by the resume can
+- **A resumed run** starts fresh episodes (engine/resume.py): an episode cut by the resume can
   never end, so its rows stay unrewarded and are never sampled.
 - **Vector observations only.** On CarRacing the authors embed frames with a DINOv2 ViT-g/14
   from torch hub; no pretrained encoder can be downloaded here, so pixel tasks are refused.
@@ -72,12 +72,13 @@ from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecEnv
 
 from difo_cli.data import DemoSet
-from difo_cli.methods.base import MethodSettings, StateNormalizer, make_normalizer
-from difo_cli.methods.context import TrainContext
-from difo_cli.methods.online import OnlineTrainer
-from difo_cli.methods.recording import Recorder
-from difo_cli.methods.resume import replay_state, restore_replay
-from difo_cli.methods.reward_sources import RewardSource
+from difo_cli.engine.context import TrainContext
+from difo_cli.engine.online import OnlineTrainer
+from difo_cli.engine.recording import Recorder
+from difo_cli.engine.resume import replay_state, restore_replay
+from difo_cli.engine.reward_sources import RewardSource
+from difo_cli.engine.settings import MethodSettings
+from difo_cli.rewards.normalizers import StateNormalizer, make_normalizer
 from difo_cli.rl.agents import AgentClasses, SACConfig, derived_seed, make_vec_env
 from difo_cli.rl.backends import build_agent, sac
 

@@ -10,6 +10,9 @@ from typing import Annotated, Any
 
 from pydantic import Field
 
+from difo_cli.data import ObsSpace
+from difo_cli.engine.adversarial import AdversarialTrainer
+from difo_cli.engine.context import TrainContext, Trainer
 from difo_cli.methods import (
     airlfo,
     bc,
@@ -24,9 +27,8 @@ from difo_cli.methods import (
     true_reward,
     waifo,
 )
-from difo_cli.methods.adversarial import AdversarialTrainer
-from difo_cli.methods.base import Discriminator, Normalizer, ObsSpace, make_normalizer
-from difo_cli.methods.context import TrainContext, Trainer
+from difo_cli.rewards.nets import Discriminator
+from difo_cli.rewards.normalizers import Normalizer, make_normalizer
 from difo_cli.rl.agents import AgentClasses
 
 MethodConfig = Annotated[

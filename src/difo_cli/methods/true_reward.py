@@ -11,11 +11,11 @@ from __future__ import annotations
 
 from typing import Literal
 
-from difo_cli.methods.base import MethodSettings
-from difo_cli.methods.context import TrainContext
-from difo_cli.methods.online import OnlineTrainer
-from difo_cli.methods.recording import Recorder
-from difo_cli.methods.reward_sources import EnvReward
+from difo_cli.engine.context import TrainContext
+from difo_cli.engine.online import OnlineTrainer
+from difo_cli.engine.recording import Recorder
+from difo_cli.engine.reward_sources import EnvReward
+from difo_cli.engine.settings import MethodSettings
 from difo_cli.rl.agents import make_vec_env
 from difo_cli.rl.backends import online
 

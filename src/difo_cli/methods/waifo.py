@@ -21,15 +21,10 @@ from typing import Annotated, Literal
 import torch
 from pydantic import Field
 
-from difo_cli.methods.base import (
-    AdversarialConfig,
-    Discriminator,
-    Normalizer,
-    ObsSpace,
-    Stats,
-    TransitionBatch,
-    input_net,
-)
+from difo_cli.data import ObsSpace
+from difo_cli.engine.settings import AdversarialConfig
+from difo_cli.rewards.nets import Discriminator, Stats, TransitionBatch, input_net
+from difo_cli.rewards.normalizers import Normalizer
 
 
 class WaifoConfig(AdversarialConfig):

@@ -164,10 +164,16 @@ class AgentClasses:
 
 class Agent(PolicyPredictor, Protocol):
     """What difo asks of any agent it built: act (evaluation, films), its policy (checkpoints)
-    and the envs it was built on."""
+    and the envs and spaces it was built on."""
 
     @property
     def policy(self) -> BasePolicy: ...
+
+    @property
+    def observation_space(self) -> spaces.Space[Any]: ...
+
+    @property
+    def action_space(self) -> spaces.Space[Any]: ...
 
     def get_env(self) -> VecEnv | None: ...
 
@@ -204,7 +210,7 @@ class SupervisedAgent:
         set_random_seed(seed, using_cuda=torch.device(device).type == "cuda")
         venv.action_space.seed(seed)
         venv.seed(seed)
-        self.env = venv
+        self.env, self.observation_space, self.action_space = venv, venv.observation_space, venv.action_space
         self._policy = policy_class(venv.observation_space, venv.action_space, lambda _: PPO_DEFAULT_LR,
                                     **kwargs).to(device)
 

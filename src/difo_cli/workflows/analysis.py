@@ -8,12 +8,14 @@ import numpy as np
 import torch
 
 from difo_cli.data import DemoSet
+from difo_cli.engine.settings import state_normalizer_of
 from difo_cli.envs.registry import TaskSpec
 from difo_cli.errors import RunError, clip
-from difo_cli.files import atomic_save_npz
-from difo_cli.methods.base import Discriminator, NextStateSampler, make_normalizer, state_normalizer_of
 from difo_cli.methods.registry import METHODS
-from difo_cli.runs import RunDir, load_tensors
+from difo_cli.rewards.nets import Discriminator, NextStateSampler
+from difo_cli.rewards.normalizers import make_normalizer
+from difo_cli.runfiles.files import atomic_save_npz
+from difo_cli.runfiles.rundir import RunDir, load_tensors
 from difo_cli.workflows.inputs import load_task_demos, task_of
 from difo_cli.workflows.process import seed_everything
 from difo_cli.workflows.spec import resolve
@@ -24,7 +26,7 @@ def generate_from_run(
     n_steps: int | None, seed: int,
 ) -> Path:
     """Sample from a DIFO run's diffusion model; writes ``generated/<checkpoint>.npz``."""
-    from difo_cli import generation
+    from difo_cli.workflows import generation
 
     recipe = run.recipe()
     method = recipe.method.name
@@ -100,7 +102,7 @@ def reward_landscape(
 ) -> Path:
     """The reward r(s, s') of a 1-D run on a grid over the state space (Fig. 6c–d), plus the
     expert pairs and, for DIFO, generated pairs; writes ``reward/<checkpoint>.npz``."""
-    from difo_cli import generation
+    from difo_cli.workflows import generation
 
     task, demos, model = load_discriminator(run, checkpoint, datasets_root)
     if task.obs_dim != 1:

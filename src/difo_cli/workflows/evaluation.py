@@ -11,7 +11,7 @@ from difo_cli.methods.registry import METHODS
 from difo_cli.rl.agents import Agent, make_vec_env
 from difo_cli.rl.backends import build_agent, for_evaluation
 from difo_cli.rl.evaluation import EvalResult, evaluate
-from difo_cli.runs import RunDir, load_tensors
+from difo_cli.runfiles.rundir import RunDir, load_tensors
 from difo_cli.workflows.inputs import task_of
 from difo_cli.workflows.process import resolve_device
 

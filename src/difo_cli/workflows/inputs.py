@@ -8,9 +8,9 @@ from pathlib import Path
 
 from difo_cli import data
 from difo_cli.data import DemoSet
+from difo_cli.engine.settings import state_normalizer_of
 from difo_cli.envs.registry import TaskSpec, get_task
 from difo_cli.errors import DataError, RecipeError, clip
-from difo_cli.methods.base import state_normalizer_of
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 

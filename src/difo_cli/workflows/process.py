@@ -1,5 +1,5 @@
 """What a process that runs a model sets first: the device its recipe asks for and the seeds of
-the global RNGs (a run directory's files are :mod:`difo_cli.runs`' business, not these)."""
+the global RNGs (a run directory's files are :mod:`difo_cli.runfiles.rundir`' business, not these)."""
 
 from __future__ import annotations
 

@@ -13,9 +13,9 @@ from pathlib import Path
 import torch
 
 from difo_cli.data import DemoSet
+from difo_cli.engine.context import Precision, ProgressFn, RunSink, Schedule, TrainContext
 from difo_cli.envs.registry import TaskSpec
 from difo_cli.errors import RunError
-from difo_cli.methods.context import Precision, ProgressFn, RunSink, Schedule, TrainContext
 from difo_cli.recipes import Recipe
 from difo_cli.workflows.inputs import load_task_demos
 from difo_cli.workflows.process import resolve_device

@@ -11,13 +11,13 @@ from pathlib import Path
 import torch
 
 from difo_cli import recipes
+from difo_cli.engine.context import ProgressFn, RunSink, Trainer
 from difo_cli.errors import RunError, WriteError
-from difo_cli.methods.context import ProgressFn, RunSink, Trainer
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 from difo_cli.rl.evaluation import EvalResult
-from difo_cli.runs import RunDir
-from difo_cli.stopping import RunStopped
+from difo_cli.runfiles.rundir import RunDir
+from difo_cli.runfiles.stopping import RunStopped
 from difo_cli.versions import git_revision
 from difo_cli.workflows.process import seed_everything
 from difo_cli.workflows.spec import RunSpec, resolve

@@ -28,7 +28,7 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
-from difo_cli.files import atomic_save_npz, atomic_write_bytes
+from difo_cli.runfiles.files import atomic_save_npz, atomic_write_bytes
 
 EnvFactory = Callable[[], gym.Env[Any, Any]]
 

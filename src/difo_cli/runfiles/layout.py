@@ -2,7 +2,7 @@
 ``meta.json``, ``metrics.jsonl`` and ``eval.csv``. It imports no training code, so a run whose
 recipe predates a renamed or removed field still reads (and plots), and reading is quick.
 
-Writing run directories, checkpoints and resuming stay with :class:`difo_cli.runs.RunDir`."""
+Writing run directories, checkpoints and resuming stay with :class:`difo_cli.runfiles.rundir.RunDir`."""
 
 from __future__ import annotations
 

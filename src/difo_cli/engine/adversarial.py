@@ -4,9 +4,9 @@ Each round (official notes §2.1): the agent collects a rollout, the discriminat
 ``n_disc_updates_per_round`` steps on ``batch_size`` expert + as many agent transitions, then
 the agent updates. With SAC a rollout is ``n_envs × train_freq`` transitions; with PPO it is
 ``n_envs × n_steps``. Where the agent's rewards and the discriminator's agent rows come from is
-the run's :class:`~difo_cli.methods.reward_sources.RewardSource`, chosen once. The loop is SB3's
-own ``learn`` (:class:`~difo_cli.methods.online.OnlineTrainer`), and the shared
-:class:`~difo_cli.methods.recording.Recorder` decides what is logged, evaluated and saved when.
+the run's :class:`~difo_cli.engine.reward_sources.RewardSource`, chosen once. The loop is SB3's
+own ``learn`` (:class:`~difo_cli.engine.online.OnlineTrainer`), and the shared
+:class:`~difo_cli.engine.recording.Recorder` decides what is logged, evaluated and saved when.
 """
 
 from __future__ import annotations
@@ -17,11 +17,12 @@ import torch
 from torch import nn
 
 from difo_cli.data import DemoSet
-from difo_cli.methods.base import AdversarialConfig, Discriminator, FrozenReward, Stats, TransitionBatch
-from difo_cli.methods.context import TrainContext
-from difo_cli.methods.online import OnlineTrainer
-from difo_cli.methods.recording import Recorder
-from difo_cli.methods.reward_sources import reward_source
+from difo_cli.engine.context import TrainContext
+from difo_cli.engine.online import OnlineTrainer
+from difo_cli.engine.recording import Recorder
+from difo_cli.engine.reward_sources import reward_source
+from difo_cli.engine.settings import AdversarialConfig
+from difo_cli.rewards.nets import Discriminator, FrozenReward, Stats, TransitionBatch
 from difo_cli.rl.agents import AgentClasses, make_vec_env
 
 

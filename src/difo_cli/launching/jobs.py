@@ -6,8 +6,8 @@ and where its log is. Every job writes its output to ``<runs>/<recipe>/logs/s<se
 and reports progress through a queue, so the caller can draw one live table for all of them.
 
 On this machine a worker stops like ``difo train`` does on SIGTERM or Ctrl-C (a resume point
-at its next safe point, :mod:`difo_cli.stopping`), and so do all of them when the launcher gets
-one: it starts no more jobs and asks the running ones to stop, then waits for them; a second
+at its next safe point, :mod:`difo_cli.runfiles.stopping`), and so do all of them when the launcher
+gets one: it starts no more jobs and asks the running ones to stop, then waits for them; a second
 signal to the launcher kills them at once.
 """
 
@@ -24,11 +24,11 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO, Any
 
-from difo_cli import stopping
+from difo_cli.engine.context import Progress
 from difo_cli.errors import DifoError, clip
-from difo_cli.methods.context import Progress
 from difo_cli.recipes import Recipe
 from difo_cli.rl.evaluation import EvalResult
+from difo_cli.runfiles import stopping
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,7 @@ def run_seed(index: int, job: SeedJob, log_path: Path, reports: Any) -> SeedOutc
 def _train_logged(index: int, job: SeedJob, log_path: Path, reports: Any, log: IO[str]) -> SeedOutcome:
     import torch
 
-    from difo_cli.runs import RunDir
+    from difo_cli.runfiles.rundir import RunDir
     from difo_cli.workflows.spec import resolve
     from difo_cli.workflows.training import resume, train
 

@@ -22,8 +22,8 @@ import torch
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from difo_cli.methods.base import Discriminator, FrozenReward
-from difo_cli.methods.resume import replay_state, restore_replay, restore_ring, ring_state
+from difo_cli.engine.resume import replay_state, restore_replay, restore_ring, ring_state
+from difo_cli.rewards.nets import Discriminator, FrozenReward
 from difo_cli.rl.agents import AgentClasses, PPOConfig, RLConfig, SACConfig
 from difo_cli.rl.backends import ONLINE, backend_of, build_agent, online
 from difo_cli.rl.relabel import RelabelingReplayBuffer, RewardFn

@@ -17,14 +17,14 @@ from typing import Any
 from stable_baselines3.common.callbacks import BaseCallback
 from torch import nn
 
-from difo_cli import stopping
-from difo_cli.methods.context import ResumePoint, TrainContext
-from difo_cli.methods.recording import RESUME_STREAM, Recorder, mean_or_nan
-from difo_cli.methods.resume import agent_state, restore_agent
-from difo_cli.methods.reward_sources import RewardSource
+from difo_cli.engine.context import ResumePoint, TrainContext
+from difo_cli.engine.recording import RESUME_STREAM, Recorder, mean_or_nan
+from difo_cli.engine.resume import agent_state, restore_agent
+from difo_cli.engine.reward_sources import RewardSource
 from difo_cli.rl.agents import derived_seed
 from difo_cli.rl.backends import backend_of
 from difo_cli.rl.evaluation import EvalResult
+from difo_cli.runfiles import stopping
 
 
 class OnlineTrainer:

@@ -15,11 +15,11 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 from torch import nn
 
-from difo_cli import stopping
-from difo_cli.methods.context import Progress, ResumePoint, TrainContext
-from difo_cli.methods.resume import restore_rng, rng_state
+from difo_cli.engine.context import Progress, ResumePoint, TrainContext
+from difo_cli.engine.resume import restore_rng, rng_state
 from difo_cli.rl.agents import Agent, derived_seed, make_vec_env
 from difo_cli.rl.evaluation import EvalResult, evaluate
+from difo_cli.runfiles import stopping
 
 EVAL_STREAM = 1  # derived_seed(seed, EVAL_STREAM) seeds the evaluation envs
 RESUME_STREAM = 2  # derived_seed(seed, RESUME_STREAM, steps) reseeds envs on resume
@@ -113,7 +113,7 @@ class Recorder:
 
     def checkpoint_if_due(self, steps: int, trainer: Recorded) -> None:
         """At a safe point (a resume point taken here is complete): one when the schedule says,
-        or when the process was asked to stop (see :mod:`difo_cli.stopping`), then the stop."""
+        or when the process was asked to stop (see :mod:`difo_cli.runfiles.stopping`), then the stop."""
         if steps >= self.next_checkpoint:
             while self.next_checkpoint <= steps:
                 self.next_checkpoint += self.schedule.checkpoint_every

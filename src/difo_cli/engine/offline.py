@@ -14,8 +14,8 @@ from collections.abc import Callable
 import torch
 
 from difo_cli.data import DemoSet, ObsPairs
-from difo_cli.methods.adversarial import ExpertSampler
-from difo_cli.methods.base import Discriminator, TransitionBatch
+from difo_cli.engine.adversarial import ExpertSampler
+from difo_cli.rewards.nets import Discriminator, TransitionBatch
 
 RoundStats = dict[str, float]
 

@@ -34,9 +34,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from difo_cli import recipes
 from difo_cli.analysis.recipe_keys import counted, flat_keys
 from difo_cli.errors import RecipeError, RunError, clip, shorten
-from difo_cli.files import held_by, lock_holder, try_lock, write_error
 from difo_cli.recipes import Recipe
-from difo_cli.runs import RunDir
+from difo_cli.runfiles.files import held_by, lock_holder, try_lock, write_error
+from difo_cli.runfiles.rundir import RunDir
 
 Seeds = Annotated[list[Annotated[int, Field(ge=0, lt=2**32)]], Field(min_length=1)]
 

@@ -13,7 +13,7 @@ import torch
 
 from difo_cli.data import DemoSet
 from difo_cli.envs.registry import TaskSpec, make_env
-from difo_cli.methods.base import NextStateSampler
+from difo_cli.rewards.nets import NextStateSampler
 
 
 def rollouts(

@@ -25,17 +25,9 @@ import numpy as np
 import torch
 
 from difo_cli import __version__, recipes
-from difo_cli.analysis.rundata import (
-    EVAL_COLUMNS,
-    PROGRESS_COLUMNS,
-    RunFiles,
-    complete_lines,
-    find_runs,
-    read_json,
-)
-from difo_cli.analysis.rundata import damaged as _damaged
 from difo_cli.errors import RunError, WriteError, clip
-from difo_cli.files import (
+from difo_cli.recipes import Recipe
+from difo_cli.runfiles.files import (
     append_line,
     atomic_dir,
     atomic_write_bytes,
@@ -45,7 +37,15 @@ from difo_cli.files import (
     write_error,
     write_file,
 )
-from difo_cli.recipes import Recipe
+from difo_cli.runfiles.layout import (
+    EVAL_COLUMNS,
+    PROGRESS_COLUMNS,
+    RunFiles,
+    complete_lines,
+    find_runs,
+    read_json,
+)
+from difo_cli.runfiles.layout import damaged as _damaged
 from difo_cli.versions import git_revision, package_versions
 
 

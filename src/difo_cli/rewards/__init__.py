@@ -1,0 +1,1 @@
+"""Reward models: discriminators and the maps of observations into them."""
