@@ -1,5 +1,5 @@
-"""Reading and drawing run files, and setting them beside the paper: run directories read as
-plain data (``rundata``), reference levels (``levels``), learning curves (``curves``), figures
+"""Drawing run files and setting them beside the paper: run directories read as plain data
+(by ``difo_cli.runfiles.layout``), reference levels (``levels``), learning curves (``curves``), figures
 (``plots``), the paper's own curves (``paper``, package data in ``paper/``) and the
 reproduction report (``report``). Nothing here imports torch, SB3, the envs, the methods or
 the validated recipe (``tests/test_layout.py``), so runs of any age read, plot and report,
