@@ -32,7 +32,8 @@ ALLOWED = {
                   "runfiles.files", "runfiles.rundir", "runfiles.stopping", "versions"},
     "launching.jobs": {"engine", "errors", "recipes", "rl", "runfiles.rundir", "runfiles.stopping",
                        "workflows"},
-    "launching.sweeps": {"analysis", "errors", "recipes", "runfiles.files", "runfiles.rundir"},
+    "launching.sweeps": {"analysis", "errors", "recipes", "runfiles.files", "runfiles.layout",
+                         "runfiles.rundir"},
     # reading and drawing run files, the paper's curves and the report read plain data, never
     # training code, so runs of any age read, plot and report (ANALYSIS: the direction inside)
     "analysis": {"analysis", "errors", "runfiles.files", "runfiles.layout"},

@@ -109,24 +109,14 @@ LARGE_BUDGET = 100_000
 def say_plan(recipe: Recipe, n_seeds: int, workers: int, runs_root: Path) -> None:
     """What is about to run: the steps per seed, and the time they take at the rate an earlier
     run of the same task and method went here (under the runs root), with how to shorten it."""
-    from difo_cli.runfiles.layout import find_runs
+    from difo_cli.runfiles.layout import latest_rate
 
     unit = recipe.budget.unit.replace("_", " ")
     total = recipe.budget.total
     console.print(f"plan: {n_seeds} seed{'s' * (n_seeds > 1)} × {total:,} {unit} of {recipe.name}"
                   + (f", {workers} at a time" if n_seeds > 1 else ""), highlight=False, markup=False,
                   soft_wrap=True)
-    timed = None
-    if runs_root.is_dir() and any(runs_root.glob("*/*/meta.json")):
-        for run in reversed(sorted(find_runs(runs_root), key=lambda r: str(r.meta().get("started", "")))):
-            data = run.recipe_data()
-            method = data.get("method")
-            if (data.get("task") == recipe.task and isinstance(method, dict)
-                    and method.get("name") == recipe.method.name):
-                rate = run.recent_rate()
-                if rate:
-                    timed = (rate, run.path)
-                    break
+    timed = latest_rate(runs_root, recipe.task, recipe.method.name)
     if timed is not None:
         rate, path = timed
         seconds = total / rate
@@ -294,11 +284,9 @@ def _next_action(pt: SweepPoint) -> str:
 
 def _print_plan(name: str, points: Sequence[SweepPoint], todo: Sequence[SweepPoint]) -> None:
     listing = table("run", "seed", "overrides", "action", wrap=("overrides",), title=f"sweep {name}")
-    for pt in points:
-        where = (f" ({pt.run})" if pt.run else f" (the run of line {pt.after + 1}, once it has finished)"
-                 if pt.after is not None else "")
-        to = f" to {pt.recipe.budget.total:,}" if pt.budget is not None else ""
-        listing.add_row(pt.recipe.name, str(pt.seed), " ".join(pt.overrides) or "–", pt.action + to + where)
+    for pt in points:  # the words of `difo sweep --status`'s "next sweep", with the run it continues
+        listing.add_row(pt.recipe.name, str(pt.seed), " ".join(pt.overrides) or "–",
+                        _next_action(pt) + (f" ({pt.run})" if pt.run else ""))
     print_table(listing)
     extended = sum(pt.action == "extend" for pt in todo)
     running = sum(pt.action == "running" for pt in points)

@@ -36,6 +36,7 @@ from difo_cli.analysis.recipe_keys import counted, flat_keys
 from difo_cli.errors import RecipeError, RunError, clip, shorten
 from difo_cli.recipes import Recipe
 from difo_cli.runfiles.files import held_by, lock_holder, try_lock, write_error
+from difo_cli.runfiles.layout import latest_rate
 from difo_cli.runfiles.rundir import RunDir
 
 Seeds = Annotated[list[Annotated[int, Field(ge=0, lt=2**32)]], Field(min_length=1)]
@@ -332,18 +333,28 @@ class PointStatus:
 
 def status(points: list[SweepPoint], runs_root: Path) -> list[PointStatus]:
     """Each point's state, progress, recent rate and time to its budget; a run not started yet
-    takes the rate of another seed of its recipe, else of a run of the same task and method."""
+    takes the rate of another seed of its recipe, else that of the newest run of its task and
+    method under the root (as ``difo train`` times its plan)."""
     latest: dict[tuple[str, int], RunDir] = {}
     for name in {pt.recipe.name for pt in points}:
         for seed, runs in _runs_by_seed(runs_root / name).items():
             latest[(name, seed)] = runs[-1]
-    rates: dict[Any, float] = {}
-    recipe_of = {pt.recipe.name: pt.recipe for pt in points}
+    rates: dict[str, float] = {}  # a recipe's, from its runs of any seed
     for (name, _), found in sorted(latest.items()):
         rate = found.recent_rate()
         if rate is not None:
             rates.setdefault(name, rate)
-            rates.setdefault((recipe_of[name].task, recipe_of[name].method.name), rate)
+    elsewhere: dict[tuple[str, str], float | None] = {}  # a task and method's, from any run under the root
+
+    def rate_of(recipe: Recipe) -> float | None:
+        if recipe.name in rates:
+            return rates[recipe.name]
+        key = (recipe.task, recipe.method.name)
+        if key not in elsewhere:
+            timed = latest_rate(runs_root, *key)
+            elsewhere[key] = None if timed is None else timed[0]
+        return elsewhere[key]
+
     out = []
     for pt in points:
         run = RunDir(pt.run) if pt.run is not None else latest.get((pt.recipe.name, pt.seed))
@@ -355,8 +366,7 @@ def status(points: list[SweepPoint], runs_root: Path) -> list[PointStatus]:
             found_state = run.status()
             state = found_state if found_state in PointStatus.STATES else "pending"
         rate = run.recent_rate() if run is not None and state != "pending" else None
-        known = rate if rate is not None else rates.get(pt.recipe.name,
-                                                        rates.get((pt.recipe.task, pt.recipe.method.name)))
+        known = rate if rate is not None else rate_of(pt.recipe)
         remaining = 0 if pt.action == "skip" else max(0, pt.recipe.budget.total - progress)
         out.append(PointStatus(pt, state, progress, remaining, rate,
                                remaining / known if known else (0.0 if remaining == 0 else None)))

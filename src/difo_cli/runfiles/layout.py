@@ -178,3 +178,18 @@ def find_runs(path: Path) -> list[RunFiles]:
         raise RunError(f"{path}: no run directories found; pass a run made by `difo train` "
                        "or a folder that contains runs")
     return [RunFiles(p) for p in found]
+
+
+def latest_rate(root: Path, task: str, method: str) -> tuple[float, Path] | None:
+    """The recent steps per second of the newest run under ``root`` (by start time) of ``task``
+    and ``method`` that has one, and its path: what a new run of them is timed by."""
+    if not root.is_dir() or not any(root.glob("*/*/meta.json")):
+        return None
+    for run in sorted(find_runs(root), key=lambda r: str(r.meta().get("started", "")), reverse=True):
+        data = run.recipe_data()
+        named = data.get("method")
+        if data.get("task") == task and isinstance(named, dict) and named.get("name") == method:
+            rate = run.recent_rate()
+            if rate:
+                return rate, run.path
+    return None
