@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 from difo_cli import recipes
 from difo_cli.cli import app
-from difo_cli.runfiles.rundir import RESULT_FILES
+from difo_cli.runfiles.layout import RESULT_FILES
 from difo_cli.workflows import training
 from difo_cli.workflows.spec import resolve
 

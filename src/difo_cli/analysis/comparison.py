@@ -31,7 +31,7 @@ from difo_cli.analysis.levels import Levels
 from difo_cli.analysis.recipe_keys import counted, flat_keys
 from difo_cli.analysis.text import steps_text
 from difo_cli.errors import DifoError, RunError
-from difo_cli.runfiles.layout import RunFiles
+from difo_cli.runfiles.layout import METRICS, RunFiles
 
 # Our curve is averaged over this many of the paper's logging intervals before the budget.
 SMOOTHING_POINTS = 5
@@ -152,7 +152,7 @@ def read_entries(runs: list[RunFiles]) -> list[Entry]:
             continue
         left_out = "" if status in ("finished", "running", "stopped") else (
             "failed" if status == "failed" else f"status '{status}'")
-        if not left_out and not (run.path / "metrics.jsonl").is_file():
+        if not left_out and not (run.path / METRICS).is_file():
             left_out = "no metrics.jsonl (a copy without it, or a run stopped before its first row)"
         entries.append(Entry(run, status, left_out))
     return entries

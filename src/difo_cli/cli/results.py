@@ -177,7 +177,8 @@ def copy_run_results(patterns: list[str], to: Path) -> None:
     """Copy the small files of every run the patterns name under ``to`` (``docs/results``), each
     run's copy replacing its earlier one; checked whole before the first is copied."""
     from difo_cli.analysis.comparison import TASK_NAME
-    from difo_cli.runfiles.rundir import RESULT_FILES, copy_results
+    from difo_cli.runfiles.layout import RESULT_FILES
+    from difo_cli.runfiles.rundir import copy_results
 
     found = list(_unique_runs(_paths(patterns)).values())
     for run in found:

@@ -36,7 +36,7 @@ from difo_cli.analysis.recipe_keys import counted, flat_keys
 from difo_cli.errors import RecipeError, RunError, clip, shorten
 from difo_cli.recipes import Recipe
 from difo_cli.runfiles.files import held_by, lock_holder, try_lock, write_error
-from difo_cli.runfiles.layout import latest_rate
+from difo_cli.runfiles.layout import META, latest_rate
 from difo_cli.runfiles.rundir import RunDir
 
 Seeds = Annotated[list[Annotated[int, Field(ge=0, lt=2**32)]], Field(min_length=1)]
@@ -311,7 +311,7 @@ def _same_recipe(run: RunDir, recipe: Recipe) -> RunDir:
 def _runs_by_seed(folder: Path) -> dict[int, list[RunDir]]:
     found: dict[int, list[RunDir]] = {}
     if folder.is_dir():
-        for path in sorted(p.parent for p in folder.glob("*/meta.json")):
+        for path in sorted(p.parent for p in folder.glob(f"*/{META}")):
             run = RunDir(path)
             found.setdefault(run.seed(), []).append(run)
     return found

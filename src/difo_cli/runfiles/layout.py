@@ -18,6 +18,17 @@ import yaml
 
 from difo_cli.errors import RunError, clip
 
+# The files of a run directory (``<runs>/<recipe>/<run>/``), written by
+# :class:`difo_cli.runfiles.rundir.RunDir` and read here.
+RECIPE = "recipe.yaml"  # the resolved recipe, one seed
+META = "meta.json"  # seed, status, versions, git revision, host, precision, resumes and extensions
+METRICS = "metrics.jsonl"  # one JSON row per log interval
+EVAL = "eval.csv"  # one row per evaluation
+LOG = "log.txt"  # what happened, one timestamped line each
+CHECKPOINTS = "checkpoints"  # <name>/<module>.pt: last, best, at-<NN>pct, resume, resume-previous
+RESULT_FILES = (RECIPE, META, METRICS, EVAL, LOG)  # the small files a results-only copy keeps
+APPENDED = (METRICS, EVAL, LOG)  # written a line at a time: a copy takes their whole lines
+
 EVAL_COLUMNS = ("return_mean", "return_std", "success_rate", "length_mean", "wall_s")
 PROGRESS_COLUMNS = ("env_steps", "batches")  # what a run counts: env steps, or BC's batches
 
@@ -64,7 +75,7 @@ class RunFiles:
         return self._recipe
 
     def _read_recipe(self) -> dict[str, Any]:
-        path = self.path / "recipe.yaml"
+        path = self.path / RECIPE
         try:
             recipe = yaml.safe_load(path.read_bytes().decode("utf-8"))
         except OSError as err:
@@ -76,9 +87,9 @@ class RunFiles:
         return recipe
 
     def meta(self) -> dict[str, Any]:
-        meta = read_json(self.path / "meta.json")
+        meta = read_json(self.path / META)
         if not isinstance(meta, dict) or not isinstance(meta.get("status"), str):
-            raise damaged(self.path / "meta.json", "not a JSON object with a 'status'")
+            raise damaged(self.path / META, "not a JSON object with a 'status'")
         return meta
 
     def status(self) -> str:
@@ -100,7 +111,7 @@ class RunFiles:
         return status
 
     def metrics(self) -> list[dict[str, Any]]:
-        path = self.path / "metrics.jsonl"
+        path = self.path / METRICS
         if not path.exists():
             return []
         rows = []
@@ -119,7 +130,7 @@ class RunFiles:
         return rows
 
     def evals(self) -> list[dict[str, float]]:
-        path = self.path / "eval.csv"
+        path = self.path / EVAL
         if not path.exists():
             return []
         try:
@@ -168,12 +179,12 @@ class RunFiles:
 
 def find_runs(path: Path) -> list[RunFiles]:
     """``path`` itself if it is a run, else every run below it (e.g. all seeds)."""
-    if (path / "recipe.yaml").is_file():
-        if not (path / "meta.json").is_file():
+    if (path / RECIPE).is_file():
+        if not (path / META).is_file():
             raise RunError(f"{path} is not a run directory (no recipe.yaml/meta.json); "
                            "pass a directory made by `difo train`, e.g. runs/<recipe>/<run>")
         return [RunFiles(path)]
-    found = sorted(p.parent for p in path.glob("**/recipe.yaml") if (p.parent / "meta.json").is_file())
+    found = sorted(p.parent for p in path.glob(f"**/{RECIPE}") if (p.parent / META).is_file())
     if not found:
         raise RunError(f"{path}: no run directories found; pass a run made by `difo train` "
                        "or a folder that contains runs")
@@ -183,7 +194,7 @@ def find_runs(path: Path) -> list[RunFiles]:
 def latest_rate(root: Path, task: str, method: str) -> tuple[float, Path] | None:
     """The recent steps per second of the newest run under ``root`` (by start time) of ``task``
     and ``method`` that has one, and its path: what a new run of them is timed by."""
-    if not root.is_dir() or not any(root.glob("*/*/meta.json")):
+    if not root.is_dir() or not any(root.glob(f"*/*/{META}")):
         return None
     for run in sorted(find_runs(root), key=lambda r: str(r.meta().get("started", "")), reverse=True):
         data = run.recipe_data()

@@ -38,8 +38,16 @@ from difo_cli.runfiles.files import (
     write_file,
 )
 from difo_cli.runfiles.layout import (
+    APPENDED,
+    CHECKPOINTS,
+    EVAL,
     EVAL_COLUMNS,
+    LOG,
+    META,
+    METRICS,
     PROGRESS_COLUMNS,
+    RECIPE,
+    RESULT_FILES,
     RunFiles,
     complete_lines,
     find_runs,
@@ -79,7 +87,6 @@ def load_tensors(path: Path, map_location: str = "cpu") -> Any:
 
 
 # What a run's copy of record keeps: its plain files, never checkpoints, buffers or events.
-RESULT_FILES = ("recipe.yaml", "meta.json", "metrics.jsonl", "eval.csv", "log.txt")
 
 
 def copy_results(run: RunFiles, to: Path) -> Path:
@@ -94,7 +101,7 @@ def copy_results(run: RunFiles, to: Path) -> Path:
         for name in RESULT_FILES:
             source = run.path / name
             if source.is_file():
-                data = complete_lines(source) if name in ("metrics.jsonl", "eval.csv", "log.txt") else (
+                data = complete_lines(source) if name in APPENDED else (
                     source.read_bytes())
                 write_file(tmp / name, data)
 
@@ -134,7 +141,7 @@ class RunDir(RunFiles):
                                                f"{time.strftime('%Y%m%d-%H%M%S')}"))
         run.lock()
         single = recipe.model_copy(update={"seeds": [seed]})
-        atomic_write_text(run.path / "recipe.yaml", recipes.dump(single))
+        atomic_write_text(run.path / RECIPE, recipes.dump(single))
         run.write_meta({
             "difo_version": __version__, "git_revision": git_revision(), "command": command,
             "seed": seed, "device": device, "versions": package_versions(),
@@ -194,7 +201,7 @@ class RunDir(RunFiles):
         """The runs of ``seed`` in ``folder`` (a recipe's) that a process is writing now (other
         than the run ``but``), each with who writes it."""
         found = []
-        for meta in sorted(folder.glob("*/meta.json")) if folder.is_dir() else []:
+        for meta in sorted(folder.glob(f"*/{META}")) if folder.is_dir() else []:
             run = cls(meta.parent)
             if run.path == but:
                 continue
@@ -210,7 +217,7 @@ class RunDir(RunFiles):
 
     @classmethod
     def open(cls, path: Path) -> RunDir:
-        if not (path / "recipe.yaml").is_file() or not (path / "meta.json").is_file():
+        if not (path / RECIPE).is_file() or not (path / META).is_file():
             raise RunError(f"{path} is not a run directory (no recipe.yaml/meta.json); "
                            "pass a directory made by `difo train`, e.g. runs/<recipe>/<run>")
         return cls(path)
@@ -223,23 +230,23 @@ class RunDir(RunFiles):
     def recipe(self) -> Recipe:
         """``recipe.yaml`` validated (once: a run's recipe changes only by :meth:`write_recipe`)."""
         if self._parsed is None:
-            self._parsed = recipes.load(self.path / "recipe.yaml")
+            self._parsed = recipes.load(self.path / RECIPE)
         return self._parsed
 
     def write_recipe(self, recipe: Recipe) -> None:
         """The run's recipe replaced (a finished run extended to a larger budget), seed kept."""
         single = recipe.model_copy(update={"seeds": [self.seed()]})
-        atomic_write_text(self.path / "recipe.yaml", recipes.dump(single))
+        atomic_write_text(self.path / RECIPE, recipes.dump(single))
         self._recipe, self._parsed = None, None
 
     def seed(self) -> int:
         seed = self.meta().get("seed")
         if not isinstance(seed, int) or isinstance(seed, bool):
-            raise _damaged(self.path / "meta.json", "no integer 'seed'")
+            raise _damaged(self.path / META, "no integer 'seed'")
         return seed
 
     def write_meta(self, meta: dict[str, Any]) -> None:
-        atomic_write_text(self.path / "meta.json", json.dumps(meta, indent=2) + "\n")
+        atomic_write_text(self.path / META, json.dumps(meta, indent=2) + "\n")
 
     def update_meta(self, **changes: Any) -> None:
         self.write_meta({**self.meta(), **changes})
@@ -259,12 +266,12 @@ class RunDir(RunFiles):
             self.unlock()
 
     def append_metrics(self, row: dict[str, Any]) -> None:
-        append_line(self.path / "metrics.jsonl", json.dumps(row) + "\n")
+        append_line(self.path / METRICS, json.dumps(row) + "\n")
         step = next(row[k] for k in PROGRESS_COLUMNS if k in row)
         self._tensorboard(int(step), {k: v for k, v in row.items() if k not in PROGRESS_COLUMNS})
 
     def append_eval(self, row: dict[str, Any]) -> None:
-        path = self.path / "eval.csv"
+        path = self.path / EVAL
         new = not path.exists() or path.stat().st_size == 0
         text = io.StringIO(newline="")
         columns = [k for k in PROGRESS_COLUMNS if k in row][:1] + list(EVAL_COLUMNS)
@@ -276,7 +283,7 @@ class RunDir(RunFiles):
         self._tensorboard(int(row[columns[0]]), {f"eval/{k}": row[k] for k in EVAL_COLUMNS})
 
     def log(self, message: str) -> None:
-        append_line(self.path / "log.txt", f"{time.strftime('%H:%M:%S')} {message}\n")
+        append_line(self.path / LOG, f"{time.strftime('%H:%M:%S')} {message}\n")
 
     def log_quietly(self, message: str) -> None:
         """:meth:`log`, where failing to would hide a more important error (a full disk)."""
@@ -284,7 +291,7 @@ class RunDir(RunFiles):
             self.log(message)
 
     def checkpoint_dir(self, name: str) -> Path:
-        return self.path / "checkpoints" / name
+        return self.path / CHECKPOINTS / name
 
     def save_checkpoint(self, name: str, state_dicts: dict[str, dict[str, Any]],
                         trainer_state: dict[str, Any]) -> None:
@@ -308,7 +315,7 @@ class RunDir(RunFiles):
         """An existing file of checkpoint ``name`` (best, last, at-<NN>pct), or a RunError saying
         why not and which there are."""
         path = self.checkpoint_dir(name) / filename
-        if not path.is_file() and not (self.path / "checkpoints").exists() and self.evals():
+        if not path.is_file() and not (self.path / CHECKPOINTS).exists() and self.evals():
             host = self.meta().get("host")
             raise RunError(f"{self.path}: a results-only copy (its {', '.join(RESULT_FILES[:4])}, as "
                            "`difo copy-results` and docs/results keep them): no weights to evaluate; "
@@ -316,7 +323,7 @@ class RunDir(RunFiles):
                            f"the evaluations it recorded: `difo plot {self.path} --curve eval` or "
                            f"`difo report {self.path}`")
         if not path.is_file():
-            found = sorted(p.parent.name for p in (self.path / "checkpoints").glob(f"*/{filename}")
+            found = sorted(p.parent.name for p in (self.path / CHECKPOINTS).glob(f"*/{filename}")
                            if p.parent.name != self.RESUME)
             have = (f"it has: {', '.join(found)}" if found
                     else "the run may have stopped before its first evaluation")
@@ -431,14 +438,14 @@ class RunDir(RunFiles):
         """Forget what was recorded after ``step``: metrics and eval rows, TensorBoard events,
         and best/last checkpoints newer than the resume point (restored from its copies); and
         the temporary files a killed write left."""
-        for leftover in [*self.path.glob(".tmp-*"), *(self.path / "checkpoints").glob(".tmp-*")]:
+        for leftover in [*self.path.glob(".tmp-*"), *(self.path / CHECKPOINTS).glob(".tmp-*")]:
             if leftover.is_dir():
                 shutil.rmtree(leftover, ignore_errors=True)
             else:
                 leftover.unlink(missing_ok=True)
         rows = [r for r in self.metrics() if r.get(unit, 0) <= step]
-        atomic_write_text(self.path / "metrics.jsonl", "".join(json.dumps(r) + "\n" for r in rows))
-        eval_path = self.path / "eval.csv"
+        atomic_write_text(self.path / METRICS, "".join(json.dumps(r) + "\n" for r in rows))
+        eval_path = self.path / EVAL
         if eval_path.exists():
             lines = eval_path.read_text().splitlines(keepends=True)
             kept = lines[:1] + [ln for ln in lines[1:] if float(ln.split(",", 1)[0]) <= step]

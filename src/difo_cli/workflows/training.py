@@ -16,6 +16,7 @@ from difo_cli.errors import RunError, WriteError
 from difo_cli.methods.registry import METHODS
 from difo_cli.recipes import Recipe
 from difo_cli.rl.evaluation import EvalResult
+from difo_cli.runfiles.layout import RECIPE
 from difo_cli.runfiles.rundir import RunDir
 from difo_cli.runfiles.stopping import RunStopped
 from difo_cli.versions import git_revision
@@ -122,7 +123,7 @@ def _check_resumable(run: RunDir, budget: Budget | None) -> Recipe:
     if total <= reached:
         raise RunError(f"{run.path}: budget.{unit}={total:,} is not past the {reached:,} the run "
                        "reached; give a larger one")
-    return recipes.with_budget(recipe, total, str(run.path / "recipe.yaml"))
+    return recipes.with_budget(recipe, total, str(run.path / RECIPE))
 
 
 def resume(run: RunDir, datasets_root: Path, command: str, progress: ProgressFn | None = None,
