@@ -1,6 +1,7 @@
 """End to end through the CLI: collect → train → eval, errors, determinism, state-only data."""
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -69,9 +70,11 @@ def test_the_users_collect_example_as_written_says_what_the_shipped_demos_hold()
 
 
 def test_train_says_its_plan_and_times_it_by_an_earlier_run(datasets_root: Path, tmp_path: Path,
-                                                            capsys: pytest.CaptureFixture[str]) -> None:
+                                                            capsys: pytest.CaptureFixture[str],
+                                                            monkeypatch: pytest.MonkeyPatch) -> None:
     """The steps per seed before anything trains; the second time, the time they take at the
-    rate the first run went (a plan long enough also says how to shorten it)."""
+    rate the first run went (a plan long enough also says how to shorten it); with no run under
+    the runs root, at the rate of a clone's committed run files."""
     from difo_cli import recipes
     from difo_cli.cli.training import say_plan
 
@@ -88,6 +91,14 @@ def test_train_says_its_plan_and_times_it_by_an_earlier_run(datasets_root: Path,
     assert "plan: 5 seeds × 3,000,000,000 env steps of smoke-sine-difo, 2 at a time" in said
     assert "a seed, ~" in said and "for all 5" in said
     assert "to shorten it: --set budget.env_steps=N (e.g. 300000000)" in said
+    # with no run of it under the runs root, a clone times it by its committed run files
+    clone = tmp_path / "clone"
+    shutil.copytree(tmp_path / "smoke-sine-difo", clone / "docs" / "results" / "sine" / "smoke-sine-difo")
+    monkeypatch.chdir(clone)
+    say_plan(long, 1, 1, tmp_path / "empty")
+    said = " ".join(capsys.readouterr().out.split())
+    assert "an earlier committed sine difo run went on its own machine (docs/results/sine/" in said, said
+    assert "machines differ" in said and "to shorten it" in said
 
 
 def test_seeds_run_one_after_another_with_summary(datasets_root: Path, tmp_path: Path) -> None:

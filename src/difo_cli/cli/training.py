@@ -106,9 +106,13 @@ LONG_S = 600  # a plan longer than this (or of unknown length and a large budget
 LARGE_BUDGET = 100_000
 
 
+COMMITTED_RESULTS = Path("docs/results")  # a clone's committed run files, when run from its root
+
+
 def say_plan(recipe: Recipe, n_seeds: int, workers: int, runs_root: Path) -> None:
     """What is about to run: the steps per seed, and the time they take at the rate an earlier
-    run of the same task and method went here (under the runs root), with how to shorten it."""
+    run of the same task and method went here (under the runs root), else at the rate a
+    committed run of them went on its machine (``docs/results``), with how to shorten it."""
     from difo_cli.runfiles.layout import latest_rate
 
     unit = recipe.budget.unit.replace("_", " ")
@@ -116,17 +120,21 @@ def say_plan(recipe: Recipe, n_seeds: int, workers: int, runs_root: Path) -> Non
     console.print(f"plan: {n_seeds} seed{'s' * (n_seeds > 1)} × {total:,} {unit} of {recipe.name}"
                   + (f", {workers} at a time" if n_seeds > 1 else ""), highlight=False, markup=False,
                   soft_wrap=True)
-    timed = latest_rate(runs_root, recipe.task, recipe.method.name)
+    what = f"{recipe.task} {recipe.method.name} run"
+    timed, went = latest_rate(runs_root, recipe.task, recipe.method.name), "here"
+    if timed is None and COMMITTED_RESULTS.resolve() != runs_root.resolve():
+        timed, went = latest_rate(COMMITTED_RESULTS, recipe.task, recipe.method.name), "on its own machine"
     if timed is not None:
         rate, path = timed
         seconds = total / rate
         rounds = -(-n_seeds // workers)
-        console.print(f"at the {rate:,.0f} {unit}/s an earlier {recipe.task} {recipe.method.name} run went "
-                      f"here ({path}): ~{duration(seconds)} a seed"
-                      + (f", ~{duration(seconds * rounds)} for all {n_seeds}" if n_seeds > 1 else ""),
+        console.print(f"at the {rate:,.0f} {unit}/s an earlier {'committed ' * (went != 'here')}{what} "
+                      f"went {went} ({path}): ~{duration(seconds)} a seed"
+                      + (f", ~{duration(seconds * rounds)} for all {n_seeds}" if n_seeds > 1 else "")
+                      + ("; machines differ 2-3×, the progress shows this one's" if went != "here" else ""),
                       highlight=False, markup=False, soft_wrap=True)
     else:
-        console.print(f"no earlier {recipe.task} {recipe.method.name} run under {runs_root} to time it by; "
+        console.print(f"no earlier {what} under {runs_root} to time it by; "
                       "the progress shows each seed's speed and time left once it runs", highlight=False,
                       markup=False, soft_wrap=True)
     if (timed is not None and total / timed[0] > LONG_S) or (timed is None and total >= LARGE_BUDGET):

@@ -194,7 +194,7 @@ def find_runs(path: Path) -> list[RunFiles]:
 def latest_rate(root: Path, task: str, method: str) -> tuple[float, Path] | None:
     """The recent steps per second of the newest run under ``root`` (by start time) of ``task``
     and ``method`` that has one, and its path: what a new run of them is timed by."""
-    if not root.is_dir() or not any(root.glob(f"*/*/{META}")):
+    if not root.is_dir() or not any(root.rglob(META)):
         return None
     for run in sorted(find_runs(root), key=lambda r: str(r.meta().get("started", "")), reverse=True):
         data = run.recipe_data()
