@@ -693,3 +693,17 @@ def test_a_method_difo_runs_on_vector_states_only_is_refused_on_pixels_before_an
             "--datasets", str(ROOT / "datasets"), "--runs", str(tmp_path / "runs"), "--seeds", "2"]
     assert_refused(args, culprit, (tmp_path,))
     assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize(("override", "culprit"), [
+    ("rl.ent_coef=auto", "key 'rl.ent_coef' is 'auto', but iq-learn builds its SAC with method.ent_coef"),
+    ("rl.lr=5e-4", "key 'rl.lr' is 0.0005, but iq-learn builds its SAC with method.critic_lr"),
+    ("rl.batch_size=64", "key 'rl.batch_size' is 64, but iq-learn builds its SAC with method.batch_size"),
+])
+def test_an_rl_key_iq_learn_would_ignore_is_refused(tmp_path: Path, override: str, culprit: str) -> None:
+    """IQ-Learn builds its SAC with its own critic_lr, ent_coef and batch_size: a recipe that sets
+    the rl block's to other values would be silently ignored, so it is refused in one line."""
+    args = ["train", str(ROOT / "recipes" / "sine" / "iq-learn.yaml"), "--set", override,
+            "--datasets", str(ROOT / "datasets"), "--runs", str(tmp_path / "runs")]
+    assert_refused(args, culprit, (tmp_path,))
+    assert not (tmp_path / "runs").exists()

@@ -214,6 +214,9 @@ def _check_method_fits(recipe: Recipe, source: str) -> None:
         raise RecipeError(f"{source}: key 'rl.algo': method {method.name} trains with "
                           f"{' or '.join(method.rl_algos)}, not {recipe.rl.algo}; set rl.algo: "
                           f"{method.rl_algos[0]}")
+    conflict = method.rl_conflict(recipe.rl)
+    if conflict is not None:
+        raise RecipeError(f"{source}: {conflict}")
 
 
 def validate(raw: Any, source: str) -> Recipe:

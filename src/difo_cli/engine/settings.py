@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated, ClassVar
+from typing import Annotated, Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -16,6 +16,11 @@ class MethodSettings(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
     budget_unit: ClassVar[str] = "env_steps"
     rl_algos: ClassVar[tuple[str, ...]] = ("sac", "ppo")
+
+    def rl_conflict(self, rl: Any) -> str | None:
+        """The ``rl`` key this method replaces with one of its own and the recipe sets to another
+        value (it would be ignored), with the fix; None when there is none."""
+        return None
 
     def sized_by_budget(self, total: int, n_envs: int) -> str | None:
         """The key whose effect a run's budget ``total`` fixed when the run started (so the run

@@ -126,6 +126,14 @@ class IQLearnConfig(MethodSettings):
         "with the agent row's replay action (the authors'), or the soft value V(s_E) under the policy."
     )
 
+    def rl_conflict(self, rl: Any) -> str | None:
+        for own, key in (("critic_lr", "lr"), ("ent_coef", "ent_coef"), ("batch_size", "batch_size")):
+            mine, theirs = getattr(self, own), getattr(rl, key, None)
+            if theirs is not None and theirs != mine:
+                return (f"key 'rl.{key}' is {theirs!r}, but iq-learn builds its SAC with method.{own} "
+                        f"({mine!r}) in its place; set rl.{key}: {mine!r}, or change method.{own}")
+        return None
+
 
 def iq_critic_loss(q_expert: torch.Tensor, v_expert: torch.Tensor, y_expert: torch.Tensor,
                    q_agent: torch.Tensor, v_agent: torch.Tensor, y_agent: torch.Tensor,
