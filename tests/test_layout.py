@@ -29,7 +29,7 @@ ALLOWED = {
     "methods": {"methods", "engine", "rewards", "diffusion", "rl", "data", "envs", "errors"},
     "recipes": {"errors", "methods", "rl"},
     "workflows": {"workflows", "data", "envs", "errors", "engine", "methods", "recipes", "rewards", "rl",
-                  "runfiles.files", "runfiles.rundir", "runfiles.stopping", "versions"},
+                  "runfiles.files", "runfiles.layout", "runfiles.rundir", "runfiles.stopping", "versions"},
     "launching.jobs": {"engine", "errors", "recipes", "rl", "runfiles.rundir", "runfiles.stopping",
                        "workflows"},
     "launching.sweeps": {"analysis", "errors", "recipes", "runfiles.files", "runfiles.layout",
