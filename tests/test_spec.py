@@ -10,7 +10,7 @@ import pytest
 from conftest import ROOT, SMOKE
 
 from difo_cli import data, recipes
-from difo_cli.cli.training import Where, train_recipe
+from difo_cli.cli.training import Where, check_before_launch, train_recipe
 from difo_cli.workflows import inputs
 from difo_cli.workflows.spec import resolve
 
@@ -50,3 +50,16 @@ def test_a_spec_carries_what_its_recipe_resolves_to() -> None:
     assert (ctx.seed, ctx.schedule.total, ctx.schedule.eval_every) == (7, 96, 32)
     assert ctx.rl == recipe.rl and ctx.demos is spec.demos
     assert resolve(recipe, ROOT / "datasets", "cpu", precision="fp32").precision == "fp32"
+
+
+def test_recipes_launched_together_read_a_demo_set_once_and_each_takes_its_own_part(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    loads = counting(monkeypatch, data, "load_demos")
+    few = recipes.load(SMOKE / "sine-difo.yaml", ["demos.n_trajectories=3"])
+    more = recipes.load(SMOKE / "sine-difo.yaml", ["demos.n_trajectories=5", "method.paired_noise=false"])
+    bc = recipes.load(SMOKE / "sine-bc.yaml", ["demos.n_trajectories=4"])
+    specs = check_before_launch([few, more, bc], ROOT / "datasets")
+    assert len(loads) == 1
+    assert [s.recipe for s in specs] == [few, more, bc]
+    assert [len(s.demos.trajectories) for s in specs] == [3, 5, 4]
+    assert [s.demos.has_actions for s in specs] == [False, False, True]  # BC reads the expert's actions

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from contextlib import nullcontext
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -40,22 +40,13 @@ class Where:
 
 def check_before_launch(recipe_list: Sequence[Recipe], datasets: Path) -> list[RunSpec]:
     """Each recipe resolved (its device, task and demos, and their fit), here first, so that bad
-    input fails with one line before any log or run is written; recipes that differ only where
-    resolving does not look (seeds, budget, the method's other settings) share one load of the
-    demos."""
-    from difo_cli.engine.settings import state_normalizer_of
+    input fails with one line before any log or run is written; the recipes share one load of
+    each demo set."""
+    from difo_cli.workflows.inputs import DemoCache
     from difo_cli.workflows.spec import resolve
 
-    loaded: dict[tuple[object, ...], RunSpec] = {}
-    found = []
-    for recipe in recipe_list:
-        key = (recipe.task, recipe.action_noise, recipe.demos, recipe.method.name,
-               state_normalizer_of(recipe.method), recipe.device, recipe.precision)
-        spec = loaded.get(key)
-        if spec is None:
-            spec = loaded[key] = resolve(recipe, datasets)
-        found.append(replace(spec, recipe=recipe))
-    return found
+    cache = DemoCache()
+    return [resolve(recipe, datasets, demo_cache=cache) for recipe in recipe_list]
 
 
 def resume_run(run_dir: Path, datasets: Path, command: str, budget: tuple[str, int] | None = None) -> None:

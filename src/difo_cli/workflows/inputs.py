@@ -21,13 +21,27 @@ def task_of(recipe: Recipe) -> TaskSpec:
     return task if recipe.action_noise is None else replace(task, action_noise=recipe.action_noise)
 
 
-def load_task_demos(recipe: Recipe, datasets_root: Path) -> tuple[TaskSpec, DemoSet]:
+class DemoCache:
+    """Demo sets read once for the recipes of one launch: a sweep's recipes that name the same
+    set for the same task share its load, and each then takes its own trajectories and checks."""
+
+    def __init__(self) -> None:
+        self._sets: dict[tuple[str, Path, str], DemoSet] = {}
+
+    def load(self, ref: str, datasets_root: Path, task: TaskSpec) -> DemoSet:
+        key = (ref, datasets_root.resolve(), task.name)
+        if key not in self._sets:
+            self._sets[key] = data.load_demos(ref, datasets_root, task.flatten, hint=task.collect_command)
+        return self._sets[key]
+
+
+def load_task_demos(recipe: Recipe, datasets_root: Path,
+                    cache: DemoCache | None = None) -> tuple[TaskSpec, DemoSet]:
     """The recipe's task and demos, checked against each other; state-only unless the
     method is one that may read expert actions."""
     task = task_of(recipe)
     check_method_fits_task(recipe, task)
-    demos = data.load_demos(recipe.demos.dataset, datasets_root, task.flatten,
-                            hint=task.collect_command)
+    demos = (cache or DemoCache()).load(recipe.demos.dataset, datasets_root, task)
     if not recipe.demos.allow_other_task:
         check_demos_task(demos, recipe.demos.dataset, task)
     demos = demos.take(recipe.demos.n_trajectories)

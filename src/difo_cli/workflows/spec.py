@@ -17,7 +17,7 @@ from difo_cli.engine.context import Precision, ProgressFn, RunSink, Schedule, Tr
 from difo_cli.envs.registry import TaskSpec
 from difo_cli.errors import RunError
 from difo_cli.recipes import Recipe
-from difo_cli.workflows.inputs import load_task_demos
+from difo_cli.workflows.inputs import DemoCache, load_task_demos
 from difo_cli.workflows.process import resolve_device
 
 
@@ -45,14 +45,14 @@ class RunSpec:
 
 
 def resolve(recipe: Recipe, datasets_root: Path, device: str | None = None,
-            precision: Precision | None = None) -> RunSpec:
+            precision: Precision | None = None, demo_cache: DemoCache | None = None) -> RunSpec:
     """The recipe's spec; ``device`` and ``precision`` as given (a resumed run keeps what it
-    trained with), else as the recipe asks on this machine. A RunError or DataError says what
-    does not fit."""
+    trained with), else as the recipe asks on this machine; demo sets from ``demo_cache`` when
+    several recipes are resolved together. A RunError or DataError says what does not fit."""
     device = device or resolve_device(recipe.device)
     if recipe.precision == "bf16" and device == "cuda" and not torch.cuda.is_bf16_supported():
         raise RunError("recipe key 'precision' is 'bf16' but this CUDA device has no bf16; use fp32")
-    task, demos = load_task_demos(recipe, datasets_root)
+    task, demos = load_task_demos(recipe, datasets_root, demo_cache)
     return RunSpec(recipe, task, demos, device,
                    precision or resolve_precision(recipe.precision, device, task))
 
