@@ -206,7 +206,7 @@ authors:
       randn and time draw; notes §6 item 1). CloseDrawer takes theirs (issue 29: from below the
       band to inside it); on Kitchen theirs alone left DIFO at 0% to 300k (issue 43, filing)
   - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}.yaml",
-              "recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/{difo,difo-uncond,gaifo,waifo,airlfo}.yaml",
+              "recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/{difo,difo-uncond}.yaml",
               "recipes/antmaze/difo-{25,50,100,200}.yaml"]
     key: method.state_normalizer
     authors: authors-minmax
@@ -215,7 +215,17 @@ authors:
       difo maps vector states into the networks by the expert demos' range, fixed before
       training; the authors' MinMaxNorm starts at [0, 1] and widens with every discriminator batch
       of expert and agent states, early random-policy outliers included (notes §1.3, §6 item 5),
-      so its map moves while the discriminator learns
+      so its map moves while the discriminator learns. On Kitchen their map is what rescues DIFO
+      (issue 43, row 1: seed 1 to 98% at 1M with it, 0% to 300k without it)
+  - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/{gaifo,waifo,airlfo}.yaml"]
+    key: method.state_normalizer
+    authors: running mean and std (imitation's RunningNorm, updated on every training batch)
+    recipe: expert-range
+    reason: >-
+      the authors' GAIfO, WAIfO and AIRLfO discriminators are imitation's BasicRewardNet, whose
+      RunningNorm standardises concat(s, s') by a running mean and variance updated in train mode
+      (notes §3); difo has no running map and gives them the frozen expert-range map that its DIFO
+      recipes use, so the baselines and DIFO see the states the same way
   - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing,drawer}.yaml",
               "recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing,drawer}/difo.yaml",
               "recipes/antmaze/difo-{25,50,100,200}.yaml"]
