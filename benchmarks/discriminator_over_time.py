@@ -1,7 +1,8 @@
 """The figures that decide a discriminator arm (issue 43), over training, from run files alone:
 its accuracy, the expert-label loss on agent rows (how far agent transitions are from what the
 expert label denoises), the learned reward per step and the share of it earned in an episode's
-first steps, and the training success. One table per run, at about ``--rows`` steps.
+first steps, and the training success or return. One table per run, at about ``--rows`` steps; a
+column the run never logged is left out.
 
     python benchmarks/discriminator_over_time.py docs/results/microwave/microwave-difo-*/ --rows 12
 
@@ -26,7 +27,12 @@ COLUMNS = {
     "train/learned_reward_mean": ("reward/step", "{:.3f}"),
     "train/learned_reward_first_steps_share": ("first-steps share", "{:.2f}"),
     "train/success_rate": ("success", "{:.0%}"),
+    "train/return_mean": ("return", "{:.0f}"),
 }
+
+
+def shown(value: object) -> bool:
+    return isinstance(value, int | float) and not math.isnan(value)
 
 
 def table(run: RunFiles, n_rows: int) -> list[str]:
@@ -39,16 +45,16 @@ def table(run: RunFiles, n_rows: int) -> list[str]:
     picked = rows[stride - 1::stride]
     if picked[-1] is not rows[-1]:
         picked.append(rows[-1])
+    columns = {key: how for key, how in COLUMNS.items() if any(shown(row.get(key)) for row in picked)}
     recipe, meta = run.recipe_data(), run.meta()
     lines = [f"**{recipe.get('name')}** seed {meta.get('seed')} ({run.status()}, {run.path.name})", "",
-             "| " + " | ".join([unit.replace("_", " "), *(name for name, _ in COLUMNS.values())]) + " |",
-             "|---" * (len(COLUMNS) + 1) + "|"]
+             "| " + " | ".join([unit.replace("_", " "), *(name for name, _ in columns.values())]) + " |",
+             "|---" * (len(columns) + 1) + "|"]
     for row in picked:
         cells = [f"{int(row[unit]):,}"]
-        for key, (_, fmt) in COLUMNS.items():
+        for key, (_, fmt) in columns.items():
             value = row.get(key)
-            missing = not isinstance(value, int | float) or math.isnan(value)
-            cells.append("–" if missing else fmt.format(value))
+            cells.append(fmt.format(value) if shown(value) else "–")
         lines.append("| " + " | ".join(cells) + " |")
     return [*lines, ""]
 
