@@ -178,6 +178,24 @@ def test_sweep_status_says_where_each_run_stands_and_what_the_next_sweep_does(tm
     assert sorted(p.stat().st_mtime_ns for p in runs.rglob("*") if p.is_file()) == before  # reads only
 
 
+def test_sweep_status_times_a_run_nothing_here_has_timed_by_a_committed_run(tmp_path: Path) -> None:
+    from difo_cli.launching.sweeps import load_spec, plan, status
+
+    runs, committed = tmp_path / "runs", tmp_path / "committed"
+    extra = [*FIXED, "checkpoint.at_fractions=[]"]
+    other, _ = training.train(resolve(recipes.load(SINE, [*extra, "budget.env_steps=256"]), DATASETS), 0,
+                              committed, "pytest")
+    rate = other.recent_rate()
+    assert rate is not None and rate > 0
+    path = spec_at(tmp_path, 512)
+    points = plan(load_spec(path), path, runs, tuple(extra))
+    rows = status(points, runs, committed)
+    assert [(r.point.seed, r.state, r.remaining, r.timed_elsewhere) for r in rows] == [
+        (0, "pending", 512, True), (1, "pending", 512, True)]
+    assert [r.eta_s for r in rows] == pytest.approx([512 / rate] * 2)
+    assert [(r.eta_s, r.timed_elsewhere) for r in status(points, runs)] == [(None, False)] * 2
+
+
 def test_a_dry_run_plans_around_a_run_another_sweep_is_training(tmp_path: Path) -> None:
     import os
     import socket

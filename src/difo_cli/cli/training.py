@@ -249,7 +249,7 @@ def print_sweep_status(spec_path: Path, sets: list[str], where: Where) -> None:
 
     spec = load_spec(spec_path)
     points = plan(spec, spec_path, where.runs, tuple(sets), running_ok=True)
-    rows = status(points, where.runs)
+    rows = status(points, where.runs, COMMITTED_RESULTS)
     listing = table("run", "seed", "status", "progress", "steps/s", "ETA", "next sweep",
                     wrap=("next sweep",), title=f"sweep {spec.name}")
     for row in rows:
@@ -257,7 +257,8 @@ def print_sweep_status(spec_path: Path, sets: list[str], where: Where) -> None:
         listing.add_row(pt.recipe.name, str(pt.seed), row.state,
                         f"{row.progress:,} of {pt.recipe.budget.total:,}",
                         "–" if row.rate is None else f"{row.rate:,.0f}",
-                        duration(row.eta_s) if row.remaining else "–", _next_action(pt))
+                        (duration(row.eta_s) + "*" * row.timed_elsewhere) if row.remaining else "–",
+                        _next_action(pt))
     print_table(listing)
     states = ("finished", "running", "stopped", "failed", "pending")
     counts = {s: sum(r.state == s for r in rows) for s in states}
@@ -270,6 +271,10 @@ def print_sweep_status(spec_path: Path, sets: list[str], where: Where) -> None:
                   f"{sum(r.remaining for r in todo):,} steps to go in {len(todo)} of them" + hours
                   + (f" ({len(todo) - len(known)} without a rate yet)" if len(known) < len(todo) else ""),
                   highlight=False, soft_wrap=True)
+    if elsewhere := sum(r.timed_elsewhere for r in rows):
+        console.print(f"* {elsewhere} timed by the newest committed run of their task and method in "
+                      f"{COMMITTED_RESULTS}, on its own machine (machines differ 2-3×)", highlight=False,
+                      soft_wrap=True)
 
 
 def _next_action(pt: SweepPoint) -> str:

@@ -329,12 +329,14 @@ class PointStatus:
     remaining: int  # the steps this point still trains (0 for a point skipped)
     rate: float | None  # its recent env steps (batches) per second; None before two rows
     eta_s: float | None  # to this point's budget at ``rate`` (or a sibling run's); None: unknown
+    timed_elsewhere: bool = False  # ``eta_s`` is at a committed run's rate, on its own machine
 
 
-def status(points: list[SweepPoint], runs_root: Path) -> list[PointStatus]:
+def status(points: list[SweepPoint], runs_root: Path, committed: Path | None = None) -> list[PointStatus]:
     """Each point's state, progress, recent rate and time to its budget; a run not started yet
     takes the rate of another seed of its recipe, else that of the newest run of its task and
-    method under the root (as ``difo train`` times its plan)."""
+    method under the root, else under ``committed`` (a clone's ``docs/results``: another
+    machine's rate, flagged), as ``difo train`` times its plan."""
     latest: dict[tuple[str, int], RunDir] = {}
     for name in {pt.recipe.name for pt in points}:
         for seed, runs in _runs_by_seed(runs_root / name).items():
@@ -344,15 +346,17 @@ def status(points: list[SweepPoint], runs_root: Path) -> list[PointStatus]:
         rate = found.recent_rate()
         if rate is not None:
             rates.setdefault(name, rate)
-    elsewhere: dict[tuple[str, str], float | None] = {}  # a task and method's, from any run under the root
+    elsewhere: dict[tuple[str, str], tuple[float, bool] | None] = {}  # a task and method's: rate, committed
 
-    def rate_of(recipe: Recipe) -> float | None:
+    def rate_of(recipe: Recipe) -> tuple[float, bool] | None:
         if recipe.name in rates:
-            return rates[recipe.name]
+            return rates[recipe.name], False
         key = (recipe.task, recipe.method.name)
         if key not in elsewhere:
-            timed = latest_rate(runs_root, *key)
-            elsewhere[key] = None if timed is None else timed[0]
+            timed, far = latest_rate(runs_root, *key), False
+            if timed is None and committed is not None and committed.resolve() != runs_root.resolve():
+                timed, far = latest_rate(committed, *key), True
+            elsewhere[key] = None if timed is None else (timed[0], far)
         return elsewhere[key]
 
     out = []
@@ -366,8 +370,9 @@ def status(points: list[SweepPoint], runs_root: Path) -> list[PointStatus]:
             found_state = run.status()
             state = found_state if found_state in PointStatus.STATES else "pending"
         rate = run.recent_rate() if run is not None and state != "pending" else None
-        known = rate if rate is not None else rate_of(pt.recipe)
+        known = (rate, False) if rate is not None else rate_of(pt.recipe)
         remaining = 0 if pt.action == "skip" else max(0, pt.recipe.budget.total - progress)
-        out.append(PointStatus(pt, state, progress, remaining, rate,
-                               remaining / known if known else (0.0 if remaining == 0 else None)))
+        eta = remaining / known[0] if known else (0.0 if remaining == 0 else None)
+        out.append(PointStatus(pt, state, progress, remaining, rate, eta,
+                               known is not None and known[1] and remaining > 0))
     return out
