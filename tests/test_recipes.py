@@ -134,3 +134,34 @@ def test_a_sweep_refuses_to_skip_or_resume_a_run_of_another_recipe(tmp_path: Pat
     finished_run(1, point.recipe.model_copy(update={"method": method}))
     with pytest.raises(RunError, match=r"s1__.*recipe\.yaml: ran another recipe .*bce_weight: 0\.5 -> "):
         plan(spec, spec_path, runs)
+
+
+def test_a_sweep_entry_named_after_its_runs_keeps_them_once_its_recipe_file_changes(tmp_path: Path) -> None:
+    """A recipe file edited after its runs (a new default) would rename or refuse them; an entry
+    that spells out the settings they ran with under their name keeps skipping them, and the
+    grid's tags still follow the name."""
+    from difo_cli.launching.sweeps import grid_points, load_spec, plan
+    from difo_cli.runfiles.rundir import RunDir
+
+    recipe_path = tmp_path / "sine-difo.yaml"
+    text = (SMOKE / "sine-difo.yaml").read_text()
+    recipe_path.write_text(text)
+    runs = tmp_path / "runs"
+    ran = recipes.load(recipe_path)
+    RunDir.create(runs, ran, 0, "difo sweep spec.yaml", "cpu").finish("finished")
+    recipe_path.write_text(text.replace("emb_dim: 16,", "emb_dim: 16, paired_noise: false,"))
+    assert recipes.load(recipe_path).method.paired_noise is False  # type: ignore[union-attr]
+
+    def spec_of(entry: str, grid: str = "") -> Path:
+        path = tmp_path / "spec.yaml"
+        path.write_text(f"format_version: 1\nname: pinned\nrecipes:\n  - {entry}\n{grid}seeds: [0]\n")
+        return path
+
+    spelled = f"{{recipe: {recipe_path}, set: {{method.paired_noise: true}}"
+    named = spec_of(spelled + f", name: {ran.name}}}")
+    assert [(p.recipe.name, p.action) for p in plan(load_spec(named), named, runs)] == [(ran.name, "skip")]
+    untagged = spec_of(spelled + "}")
+    assert [p.action for p in plan(load_spec(untagged), untagged, runs)] == ["train"]  # a new name
+    gridded = spec_of(spelled + f", name: {ran.name}}}", "grid: {method.batch_size: [16]}\n")
+    (point,) = grid_points(load_spec(gridded), gridded)
+    assert point.recipe.name == f"{ran.name}-batch_size16" and point.recipe.method.paired_noise is True  # type: ignore[union-attr]

@@ -1,8 +1,8 @@
 """Sweeps: a grid of recipes × ``--set`` overrides × seeds, each point one run.
 
 A spec (``format_version: 1``) names its recipes (paths relative to the spec file; an entry may
-instead be ``{recipe: PATH, set: {key: value}, seeds: [...]}``, overrides and seeds of its own,
-for a set of runs whose budgets differ per task), a ``grid``
+instead be ``{recipe: PATH, set: {key: value}, seeds: [...], name: NAME}``, overrides, seeds and
+a recipe name of its own, for a set of runs whose budgets differ per task), a ``grid``
 of override keys to value lists (their Cartesian product), ``variants`` (override sets taken
 together, for values that only make sense as a pair, like a loss ratio) and the seeds. Each grid point gets
 its own recipe name, ``<recipe name>-<key><value>…`` (budgets aside), so its runs land in their
@@ -44,11 +44,15 @@ Seeds = Annotated[list[Annotated[int, Field(ge=0, lt=2**32)]], Field(min_length=
 
 class SweepEntry(BaseModel):
     """One recipe with overrides (``set``, tagged into its points' names like the grid's) and
-    seeds (unset: the spec's) of its own."""
+    seeds (unset: the spec's) of its own. ``name``, when given, is its points' recipe name
+    instead of the recipe's with the ``set`` tags (the grid's tags still follow it): an entry
+    that spells out the settings its runs ran with, after its recipe file changed them, goes on
+    naming those runs."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     recipe: str
+    name: str | None = Field(default=None, pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$", max_length=200)
     set: dict[str, Any] = {}
     seeds: Seeds | None = None
 
@@ -139,8 +143,9 @@ def grid_points(spec: SweepSpec, spec_path: Path, extra: tuple[str, ...] = ()) -
         own = tuple(_override(k, v) for k, v in entry.set.items())
         for combo in combos:
             overrides = own + combo
-            tag = _tag(overrides)
-            name = f"{base.name}-{tag}" if tag else base.name
+            tag = _tag(combo if entry.name else overrides)
+            stem = entry.name or base.name
+            name = f"{stem}-{tag}" if tag else stem
             recipe = recipes.load(path, [*extra, *overrides, f"name={name}"])
             points.append(GridPoint(recipe, overrides, list(entry.seeds or spec.seeds)))
     _check_shared_names(points, spec_path)
