@@ -206,21 +206,6 @@ class IQLearnSAC(SAC):
         critic = self.critic_target if target else self.critic
         return critic(obs, actions)[0].reshape(-1) - self.ent_coef_tensor * log_prob
 
-    @torch.no_grad()
-    def implied_reward(self, obs: torch.Tensor, next_obs: torch.Tensor, terminals: torch.Tensor,
-                       actions: torch.Tensor | None = None) -> torch.Tensor:
-        """(B,) the implied reward Q(s, a) − γ(1 − d)V̄(s') (the objective's r_A), or with no
-        ``actions`` its state-only form V(s) − γ(1 − d)V̄(s') (r_E). Evaluated in eval mode, so
-        the running input statistics do not move."""
-        training = self.policy.training
-        self.policy.set_training_mode(False)
-        try:
-            y = (1 - terminals) * self.gamma * self.soft_value(next_obs, target=True)
-            q = self.soft_value(obs) if actions is None else self.critic(obs, actions)[0].reshape(-1)
-            return q - y
-        finally:
-            self.policy.set_training_mode(training)
-
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         if self.expert is None:
             raise RuntimeError("IQLearnSAC.configure was not called: no expert batches")

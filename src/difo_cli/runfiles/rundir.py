@@ -61,12 +61,6 @@ def atomic_write_text(path: Path, text: str) -> None:
     atomic_write_bytes(path, text.encode())
 
 
-def atomic_torch_save(obj: Any, path: Path) -> None:
-    buf = io.BytesIO()
-    torch.save(obj, buf)
-    atomic_write_bytes(path, buf.getvalue())
-
-
 def load_tensors(path: Path, map_location: str = "cpu") -> Any:
     """``torch.load(weights_only=True)``: tensors and plain containers only, never a pickled
     object; a file that is anything else (damaged, truncated, a pickle with a payload) is a
