@@ -68,6 +68,23 @@ def test_loss_terms() -> None:
         assert t0.item() == pytest.approx(other, rel=1e-5)
 
 
+def test_the_authors_batch_mean_of_l_mse_counts_agent_rows_as_zero() -> None:
+    """``mse_average: batch`` is the authors' L_MSE: a mean over every row of the batch, the agent
+    rows zero (or their L^A with ``mse_on_agent``); on difo's equal halves it is half the
+    expert-row mean, so the paper's λ_MSE with it is ``mse_weight 0.5`` over expert rows."""
+    expert, agent = batches(16, torch.Generator().manual_seed(0))
+    for on_agent in (False, True):
+        torch.manual_seed(3)
+        total, tensors = make(mse_average="batch", mse_on_agent=on_agent).loss(expert, agent)
+        stats = {k: float(v) for k, v in tensors.items()}
+        agent_part = stats["disc/loss_agent_label_on_agent"] if on_agent else 0.0
+        assert stats["disc/mse"] == pytest.approx(
+            (stats["disc/loss_expert_label_on_expert"] + agent_part) / 2, rel=1e-5)
+        torch.manual_seed(3)
+        half, _ = make(mse_weight=0.5, mse_on_agent=on_agent).loss(expert, agent)
+        assert total.item() == pytest.approx(half.item(), rel=1e-5)
+
+
 def test_n_reward_samples_averages_logits() -> None:
     d = make(n_reward_samples=5)
     obs, nxt = torch.randn(3, 2), torch.randn(3, 2)

@@ -59,6 +59,7 @@ ADDED_KEYS: dict[str, Any] = {
     "precision": "auto",
     "demos.allow_other_task": False,
     "method.condition_crop_mode": "translate",
+    "method.mse_average": "expert",
     "method.state_normalizer": "expert-range",
     "method.unet_time_scale_shift": "default",
     "rl.log_std_init": 0.0,

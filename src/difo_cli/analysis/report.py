@@ -29,6 +29,7 @@ from difo_cli.analysis import claims, paper
 from difo_cli.analysis import levels as reference
 from difo_cli.analysis.claims import Aggregate
 from difo_cli.analysis.comparison import (
+    ADDED_KEYS,
     QUALIFIER_RULES,
     RULE,
     TASK_NAME,
@@ -158,15 +159,16 @@ def _departures(rows: list[Row]) -> list[list[str]]:
 
 
 def _holds(recipe: dict[str, Any], key: str, value: Any) -> bool:
-    """Whether the recipe sets ``key`` (a plain dotted path) to ``value``; True where the key is
-    one of the transcription's computed forms (``len(…)``, ``a|b``, ``task.*``), which a recipe
-    file alone cannot answer."""
+    """Whether the recipe sets ``key`` (a plain dotted path) to ``value``, a key an older run did
+    not record counting at the value it keeps (``ADDED_KEYS``); True where the key is one of the
+    transcription's computed forms (``len(…)``, ``a|b``, ``task.*``), which a recipe file alone
+    cannot answer."""
     if not re.fullmatch(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*", key) or key.startswith("task."):
         return True
     node: Any = recipe
     for part in key.split("."):
         if not isinstance(node, dict) or part not in node:
-            return False
+            return key in ADDED_KEYS and bool(ADDED_KEYS[key] == value)
         node = node[part]
     return bool(node == value)
 

@@ -24,8 +24,10 @@ Choices, with reasons:
   DIFO stayed near the random level, where with independent ones the discriminator is near
   chance to ~50k and DIFO takes off as the paper's does (docs/benchmarks.md, issue 29).
 - L_MSE is the mean of L^E over expert rows, as Eq. 7 writes it. The authors' code averages
-  over expert and (zeroed) agent rows, i.e. half of that (official notes §1.6).
-  ``mse_on_agent: true`` adds the mean of L^A over agent rows (the appendix ablation).
+  over expert and (zeroed) agent rows, i.e. half of that (official notes §1.6):
+  ``mse_average: batch`` reproduces it with the paper's λ_MSE, so Fig. 7's ratios keep their
+  numbers. ``mse_on_agent: true`` adds L^A over agent rows (the appendix ablation): its mean,
+  or its share of the batch mean.
 - One logit scale λ_σ serves training and reward unless ``reward_logit_scale`` is set (the
   authors' reward path hard-codes 10; DIFO-Uncond uses that, see ``difo_uncond.py``).
 - Inputs are normalised by a frozen expert-range map (see ``StateNormalizer``).
@@ -150,6 +152,11 @@ class DifoConfig(AdversarialConfig, PixelDenoiserConfig):
     mse_on_agent: bool = Field(
         default=False, description="Also minimise L^A on agent rows (the paper's appendix ablation)."
     )
+    mse_average: Literal["expert", "batch"] = Field(
+        default="expert", description="L_MSE's mean: over the expert rows (Eq. 7), or over the "
+        "whole batch with the agent rows zero unless ``mse_on_agent`` (the authors' code; half of "
+        "the expert-row mean for difo's equal halves)."
+    )
 
     @model_validator(mode="after")
     def _even_emb_dim(self) -> DifoConfig:
@@ -217,9 +224,13 @@ class DifoDiscriminator(Discriminator):
         loss_agent, loss_expert = self.denoising_losses(obs, next_obs, 0, self.config.n_timesteps)
         logits = self.config.logit_scale * (loss_agent - loss_expert)
         bce, bce_stats = bce_expert_vs_agent(logits, n_e)
-        mse = loss_expert[:n_e].mean()
-        if self.config.mse_on_agent:
-            mse = mse + loss_agent[n_e:].mean()
+        if self.config.mse_average == "batch":
+            on_agent = loss_agent[n_e:].sum() if self.config.mse_on_agent else 0.0
+            mse = (loss_expert[:n_e].sum() + on_agent) / len(obs)
+        else:
+            mse = loss_expert[:n_e].mean()
+            if self.config.mse_on_agent:
+                mse = mse + loss_agent[n_e:].mean()
         total = self.config.mse_weight * mse + self.config.bce_weight * bce
         with torch.no_grad():
             stats = {

@@ -229,10 +229,11 @@ authors:
   - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing,drawer}.yaml",
               "recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing,drawer}/difo.yaml",
               "recipes/antmaze/difo-{25,50,100,200}.yaml"]
-    key: method.mse_weight
-    authors: 0.5
-    recipe: 1.0
+    key: method.mse_average
+    authors: batch
+    recipe: expert
     reason: >-
-      difo averages L_MSE over the expert rows at the paper's λ_MSE = 1; the authors average it
-      over all rows with the agent rows zeroed (notes §6 item 3), which is λ_MSE = 0.5 over the
-      expert rows of their equal halves
+      difo averages L_MSE over the expert rows, as Eq. 7 writes it; the authors average it over
+      all rows with the agent rows zeroed (notes §6 item 3), half of that on equal halves: the
+      same λ_MSE = 1 weighs their L_MSE half as much against the BCE term. `mse_average: batch`
+      is theirs (issue 43's campaign ran it as `mse_weight: 0.5`, the same loss)
