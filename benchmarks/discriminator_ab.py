@@ -61,7 +61,7 @@ def main() -> None:
         raise SystemExit(f"the arms are of two tasks: {a.task}, {b.task}")
     found, _ = levels.beside([args.a.parent, args.b.parent])
     both = min(reach(a), reach(b))
-    steps = [*range(args.every, both, args.every), both]
+    steps = [*(at for at in range(args.every, both, args.every) if at < 0.99 * both), both]
     print(f"A = {a.label} ({len(a.runs)} seeds), B = {b.label} ({len(b.runs)} seeds), {a.task}, "
           f"both reach {steps_text(both)}\n")
     print("| window ends at | A mean ± std (seeds) | B mean ± std (seeds) | A − B [95%] "
