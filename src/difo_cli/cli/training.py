@@ -104,7 +104,7 @@ def say_plan(recipe: Recipe, n_seeds: int, workers: int, runs_root: Path) -> Non
     """What is about to run: the steps per seed, and the time they take at the rate an earlier
     run of the same task and method went here (under the runs root), else at the rate a
     committed run of them went on its machine (``docs/results``), with how to shorten it."""
-    from difo_cli.runfiles.layout import latest_rate
+    from difo_cli.runfiles.layout import rate_here_or_committed
 
     unit = recipe.budget.unit.replace("_", " ")
     total = recipe.budget.total
@@ -112,11 +112,10 @@ def say_plan(recipe: Recipe, n_seeds: int, workers: int, runs_root: Path) -> Non
                   + (f", {workers} at a time" if n_seeds > 1 else ""), highlight=False, markup=False,
                   soft_wrap=True)
     what = f"{recipe.task} {recipe.method.name} run"
-    timed, went = latest_rate(runs_root, recipe.task, recipe.method.name), "here"
-    if timed is None and COMMITTED_RESULTS.resolve() != runs_root.resolve():
-        timed, went = latest_rate(COMMITTED_RESULTS, recipe.task, recipe.method.name), "on its own machine"
+    timed = rate_here_or_committed(runs_root, COMMITTED_RESULTS, recipe.task, recipe.method.name)
+    went = "on its own machine" if timed is not None and timed[2] else "here"
     if timed is not None:
-        rate, path = timed
+        rate, path, _ = timed
         seconds = total / rate
         rounds = -(-n_seeds // workers)
         console.print(f"at the {rate:,.0f} {unit}/s an earlier {'committed ' * (went != 'here')}{what} "

@@ -36,7 +36,7 @@ from difo_cli.analysis.recipe_keys import counted, flat_keys
 from difo_cli.errors import RecipeError, RunError, clip, shorten
 from difo_cli.recipes import Recipe
 from difo_cli.runfiles.files import held_by, lock_holder, try_lock, write_error
-from difo_cli.runfiles.layout import META, latest_rate
+from difo_cli.runfiles.layout import META, rate_here_or_committed
 from difo_cli.runfiles.rundir import RunDir
 
 Seeds = Annotated[list[Annotated[int, Field(ge=0, lt=2**32)]], Field(min_length=1)]
@@ -358,10 +358,8 @@ def status(points: list[SweepPoint], runs_root: Path, committed: Path | None = N
             return rates[recipe.name], False
         key = (recipe.task, recipe.method.name)
         if key not in elsewhere:
-            timed, far = latest_rate(runs_root, *key), False
-            if timed is None and committed is not None and committed.resolve() != runs_root.resolve():
-                timed, far = latest_rate(committed, *key), True
-            elsewhere[key] = None if timed is None else (timed[0], far)
+            timed = rate_here_or_committed(runs_root, committed, *key)
+            elsewhere[key] = None if timed is None else (timed[0], timed[2])
         return elsewhere[key]
 
     out = []

@@ -204,3 +204,15 @@ def latest_rate(root: Path, task: str, method: str) -> tuple[float, Path] | None
             if rate:
                 return rate, run.path
     return None
+
+
+def rate_here_or_committed(runs_root: Path, committed: Path | None, task: str, method: str
+                           ) -> tuple[float, Path, bool] | None:
+    """What a new run of ``task`` and ``method`` is timed by: the newest such run under the runs
+    root, else under ``committed`` (a clone's ``docs/results``); the flag says the rate is a
+    committed run's, measured on its own machine."""
+    timed = latest_rate(runs_root, task, method)
+    if timed is None and committed is not None and committed.resolve() != runs_root.resolve():
+        found = latest_rate(committed, task, method)
+        return None if found is None else (*found, True)
+    return None if timed is None else (*timed, False)
