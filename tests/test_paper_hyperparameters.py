@@ -273,6 +273,14 @@ def test_declared_departure_is_true(entry: dict[str, Any]) -> None:
             f"{show(c.actual)} (paper {c.paper!r})")
 
 
+def recipe_value(path: str, key: str) -> Any:
+    """The shipped recipe's resolved value at a plain dotted ``key``."""
+    node: Any = recipes.load(ROOT / path).model_dump(mode="json")
+    for part in key.split("."):
+        node = node[part]
+    return node
+
+
 @pytest.mark.parametrize("entry", AUTHORS, ids=lambda d: f"{d['key']}@authors")
 def test_declared_departure_from_the_authors_is_true(entry: dict[str, Any]) -> None:
     """Each recipe it names holds the declared value, not the authors': switching a recipe to
@@ -281,12 +289,23 @@ def test_declared_departure_from_the_authors_is_true(entry: dict[str, Any]) -> N
     for pattern in entry["recipes"]:
         assert matched([pattern]), f"{entry['key']}: {pattern} matches no shipped recipe"
     for path in matched(entry["recipes"]):
-        node: Any = recipes.load(ROOT / path).model_dump(mode="json")
-        for part in entry["key"].split("."):
-            node = node[part]
+        node = recipe_value(path, entry["key"])
         assert same(node, entry["recipe"]), (
             f"{path}: {entry['key']} is {node!r}, not the declared {entry['recipe']!r} (the authors' "
             f"{entry['authors']!r}); update the entry in src/difo_cli/analysis/paper/departures.yaml")
+
+
+@pytest.mark.parametrize("entry", [d for d in AUTHORS if d["earlier_recipes"]],
+                         ids=lambda d: f"{d['key']}@earlier")
+def test_a_recipe_that_left_a_departure_holds_the_other_value(entry: dict[str, Any]) -> None:
+    """``earlier_recipes`` name recipes that no longer hold the departure: one that holds it
+    again belongs in ``recipes``, where its value is checked."""
+    for pattern in entry["earlier_recipes"]:
+        assert matched([pattern]), f"{entry['key']}: {pattern} matches no shipped recipe"
+    for path in matched(entry["earlier_recipes"]):
+        node = recipe_value(path, entry["key"])
+        assert not same(node, entry["recipe"]), (
+            f"{path}: {entry['key']} holds {node!r} again; move it from earlier_recipes to recipes")
 
 
 @pytest.mark.parametrize("entry", PAPER["resolved"], ids=lambda d: f"{d['key']}@{d['recipes'][0]}")

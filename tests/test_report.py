@@ -429,6 +429,21 @@ def test_a_departure_is_listed_only_for_runs_whose_recipe_holds_it(tmp_path: Pat
         tmp_path / "after" / "carracing.md").read_text()  # that run only, not the 1e-4 one
 
 
+def test_a_departure_a_recipe_left_is_still_listed_for_its_older_runs(tmp_path: Path) -> None:
+    """PointMaze's DIFO recipe took the authors' independent noise after issue 43's A/B: the A/B's
+    runs of difo's paired noise still depart (``earlier_recipes``), the authors' arm does not."""
+    results = tmp_path / "results" / "pointmaze"
+    arms = {"difo": "pointmaze-difo",
+            "authors": "pointmaze-difo-paired_noisefalse-state_normalizerauthorsminmax-mse_weight0.5"}
+    for folder in arms.values():
+        shutil.copytree(RESULTS / "pointmaze" / folder, results / folder)
+    assert invoke("report", str(tmp_path / "results"), "--out", str(tmp_path / "out"))[0] == 0
+    rows = {line.split(" | ")[0]: line for line in (tmp_path / "out" / "pointmaze.md").read_text().splitlines()
+            if line.startswith("| `method.")}
+    assert rows["| `method.paired_noise`"].split(" | ")[3] == "difo"  # not the authors' arm, "difo [a]"
+    assert rows["| `method.state_normalizer`"].split(" | ")[3] == "difo"
+
+
 def test_a_key_an_older_run_did_not_record_counts_at_the_value_it_keeps(tmp_path: Path) -> None:
     """A run from before ``method.condition_crop_mode`` existed ran the translation crop: it shares
     a row with a run that records ``translate`` and not with one that sets ``resized``."""

@@ -44,10 +44,13 @@ def departures() -> list[dict[str, Any]]:
     """The shipped recipes' declared departures (``paper/departures.yaml``: ``recipes`` globs,
     ``{a,b}`` alternatives expanded, ``key``, ``recipe``, ``reason``, and ``paper``, the paper's
     value, or ``authors``, the authors' code's where the paper does not say), the one list that
-    ``tests/test_paper_hyperparameters.py`` holds true against the recipes."""
+    ``tests/test_paper_hyperparameters.py`` holds true against the recipes. ``earlier_recipes``
+    (expanded the same way, empty unless given) are recipe files that held ``recipe`` until they
+    took the other value: their older runs that hold it still depart."""
     loaded = yaml.safe_load(_data(DEPARTURES))
     found: list[dict[str, Any]] = [*loaded["departures"], *loaded["authors"]]
-    return [{**entry, "recipes": [g for pattern in entry["recipes"] for g in _alternatives(pattern)]}
+    return [{**entry, **{key: [g for pattern in entry.get(key, []) for g in _alternatives(pattern)]
+                         for key in ("recipes", "earlier_recipes")}}
             for entry in found]
 
 

@@ -141,14 +141,16 @@ def _provenance(entry: Entry, label: str, out: Path) -> list[str]:
 
 
 def _departures(rows: list[Row]) -> list[list[str]]:
-    """The declared departures that apply to the rows' recipe files, with the rows they touch;
-    a departure a run's own recipe.yaml does not hold (a run from before the recipe changed) is
-    not its departure."""
+    """The declared departures that apply to the rows' recipe files (or applied to them before
+    they changed: ``earlier_recipes``), with the rows they touch; a departure a run's own
+    recipe.yaml does not hold (a run from before or after the recipe changed) is not its
+    departure."""
     found = []
     files = [{f for run in row.runs for f in recipe_files(run)} for row in rows]
     for entry in paper.departures():
+        patterns = [*entry["recipes"], *entry["earlier_recipes"]]
         labels = [row.curve.label for row, names in zip(rows, files, strict=True)
-                  if any(_glob(f, pattern) for f in names for pattern in entry["recipes"])
+                  if any(_glob(f, pattern) for f in names for pattern in patterns)
                   and any(_holds(run.recipe_data(), entry["key"], entry["recipe"]) for run in row.runs)]
         if labels:
             theirs = (f"`{entry['paper']}`" if "paper" in entry

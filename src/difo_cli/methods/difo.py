@@ -19,10 +19,13 @@ averaged over ``n_reward_samples`` draws of (t, ε).
 Choices, with reasons:
 - ``paired_noise`` (default on): within a transition, L^A and L^E use the same t and ε, so
   their difference measures the label and not the sampling noise. The authors draw them
-  independently (official notes §1.5 quirk); ``paired_noise: false`` reproduces that, and the
-  CloseDrawer recipe takes it: there paired losses separate the labels by ~33k env steps and
-  DIFO stayed near the random level, where with independent ones the discriminator is near
-  chance to ~50k and DIFO takes off as the paper's does (docs/benchmarks.md, issue 29).
+  independently (official notes §1.5 quirk); ``paired_noise: false`` reproduces that. On
+  CloseDrawer paired losses separate the labels by ~33k env steps and DIFO stayed near the
+  random level, where with independent ones the discriminator is near chance to ~50k and DIFO
+  takes off as the paper's does (docs/benchmarks.md, issue 29). The shipped recipes take the
+  authors' three forms (this one, ``state_normalizer: authors-minmax`` and ``mse_average:
+  batch``) on the state tasks but Sine: issue 43's A/B found them not below difo's at the budget
+  on PointMaze and Walker, and on Kitchen only they make DIFO learn (docs/benchmarks.md).
 - L_MSE is the mean of L^E over expert rows, as Eq. 7 writes it. The authors' code averages
   over expert and (zeroed) agent rows, i.e. half of that (official notes §1.6):
   ``mse_average: batch`` reproduces it with the paper's λ_MSE, so Fig. 7's ratios keep their

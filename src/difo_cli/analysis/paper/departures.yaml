@@ -192,10 +192,13 @@ departures:
 # the authors' value. `recipes` may write `{a,b}` for alternatives; every recipe they match must
 # hold `recipe` at `key` (tests/test_paper_hyperparameters.py). Issue 43 measures each against
 # the authors' (recipes/sweeps/issue43-campaign.yaml, its A/B rows; docs/benchmarks.md).
+# `earlier_recipes` are recipe files that held `recipe` until they took the authors' value (none
+# of them holds it now): `difo report` still lists the departure for their runs that hold it.
 authors:
-  - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing}.yaml",
-              "recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing}/difo.yaml",
-              "recipes/antmaze/difo-{25,50,100,200}.yaml"]
+  - recipes: ["recipes/{sine,carracing}.yaml", "recipes/{sine,carracing}/difo.yaml",
+              "recipes/{sine,carracing,drawer}/difo-uncond.yaml"]
+    earlier_recipes: ["recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,drawer}.yaml", "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,drawer}/difo.yaml",
+                      "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/difo-uncond.yaml", "recipes/antmaze/difo-{25,50,100,200}.yaml"]
     key: method.paired_noise
     authors: false
     recipe: true
@@ -203,11 +206,18 @@ authors:
       difo draws one (t, ε) per transition for both labels, so that the logit L_A − L_E is the
       difference of the two labels' losses on the same noisy input (less noise in the reward);
       the authors draw them independently per label (two _diffusion_loss calls, each with its own
-      randn and time draw; notes §6 item 1). CloseDrawer takes theirs (issue 29: from below the
-      band to inside it); on Kitchen theirs alone left DIFO at 0% to 300k (issue 43, filing)
-  - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}.yaml",
-              "recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/{difo,difo-uncond}.yaml",
-              "recipes/antmaze/difo-{25,50,100,200}.yaml"]
+      randn and time draw; notes §6 item 1). The other state recipes (DIFO and DIFO-Uncond) and
+      CloseDrawer's DIFO take theirs, with the map and L_MSE below: issue 43's A/B (row 2, both
+      arms ×2 from one commit, training return by the report's window rule) found the authors'
+      three settings not below difo's by more than the seeds' spread at the budget, on PointMaze
+      (75.4% ± 7.9 against 77.2% ± 6.8 over 178k–200k; paper 76.4 [73.4, 79.4]) and Walker (440.5
+      ± 55.9 against 529.7 ± 317.4 over 262k–300k; paper 381.0 [319.1, 443.0]), though difo's led
+      Walker by more than the spread from 100k to 250k (236.4 against −75.8 at 100k). Sine keeps
+      difo's settings, chosen by measurement (the authors have none for it); the pixel recipes
+      but CloseDrawer's DIFO are unmeasured with theirs
+  - recipes: [recipes/sine.yaml, "recipes/sine/{difo,difo-uncond}.yaml"]
+    earlier_recipes: ["recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}.yaml", "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/{difo,difo-uncond}.yaml",
+                      "recipes/antmaze/difo-{25,50,100,200}.yaml"]
     key: method.state_normalizer
     authors: authors-minmax
     recipe: expert-range
@@ -215,8 +225,10 @@ authors:
       difo maps vector states into the networks by the expert demos' range, fixed before
       training; the authors' MinMaxNorm starts at [0, 1] and widens with every discriminator batch
       of expert and agent states, early random-policy outliers included (notes §1.3, §6 item 5),
-      so its map moves while the discriminator learns. On Kitchen their map is what rescues DIFO
-      (issue 43, row 1: seed 1 to 98% at 1M with it, 0% to 300k without it)
+      so its map moves while the discriminator learns. The state recipes but Sine's take theirs:
+      on Kitchen it rescues DIFO (issue 43, row 1: seed 1 to 98% at 1M with it, 0% to 300k
+      without it), and with the authors' noise and L_MSE it is not below difo's on PointMaze and
+      Walker (row 2; see method.paired_noise). Sine keeps the settings it was measured with
   - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/{gaifo,waifo,airlfo}.yaml"]
     key: method.state_normalizer
     authors: running mean and std (imitation's RunningNorm, updated on every training batch)
@@ -224,11 +236,12 @@ authors:
     reason: >-
       the authors' GAIfO, WAIfO and AIRLfO discriminators are imitation's BasicRewardNet, whose
       RunningNorm standardises concat(s, s') by a running mean and variance updated in train mode
-      (notes §3); difo has no running map and gives them the frozen expert-range map that its DIFO
-      recipes use, so the baselines and DIFO see the states the same way
-  - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing,drawer}.yaml",
-              "recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,carracing,drawer}/difo.yaml",
-              "recipes/antmaze/difo-{25,50,100,200}.yaml"]
+      (notes §3); difo has no running map and gives them its frozen expert-range map (the
+      authors' widening MinMaxNorm, which difo's DIFO recipes take, is their DIFO's, not their
+      baselines')
+  - recipes: ["recipes/{sine,carracing,drawer}.yaml", "recipes/{sine,carracing,drawer}/difo.yaml"]
+    earlier_recipes: ["recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}.yaml", "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/difo.yaml",
+                      "recipes/antmaze/difo-{25,50,100,200}.yaml"]
     key: method.mse_average
     authors: batch
     recipe: expert
@@ -236,4 +249,6 @@ authors:
       difo averages L_MSE over the expert rows, as Eq. 7 writes it; the authors average it over
       all rows with the agent rows zeroed (notes §6 item 3), half of that on equal halves: the
       same λ_MSE = 1 weighs their L_MSE half as much against the BCE term. `mse_average: batch`
-      is theirs (issue 43's campaign ran it as `mse_weight: 0.5`, the same loss)
+      is theirs (issue 43's campaign ran it as `mse_weight: 0.5`, the same loss), and the state
+      recipes but Sine's take it with the authors' noise and map (row 2; see method.paired_noise);
+      the pixel recipes are unmeasured with it
