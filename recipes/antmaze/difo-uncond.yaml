@@ -16,7 +16,7 @@ method:
   n_timesteps: 1000
   reward_t_range: [250, 750]
   n_reward_samples: 1
-  paired_noise: false   # the authors' draw per label (issue 43; departures.yaml)
+  paired_noise: false   # the authors': (t, ε) drawn per label (issue 43)
   state_normalizer: authors-minmax   # the authors' MinMaxNorm (issue 43)
   disc_lr: 1.0e-4
   batch_size: 64
