@@ -101,3 +101,5 @@ recipes:
   - {recipe: ../pointmaze/difo.yaml, set: {budget.env_steps: 200000, method.n_reward_samples: 5}, seeds: [0, 1]}
   - {recipe: ../pointmaze/difo.yaml, set: {budget.env_steps: 200000, method.n_reward_samples: 10}, seeds: [0, 1]}
   - {recipe: ../pointmaze/difo.yaml, set: {budget.env_steps: 200000, method.mse_on_agent: true}, seeds: [0, 1]}
+  # 8. The stretch: AntMaze past its take-off, its shipped recipe (the authors' discriminator).
+  - {recipe: ../antmaze/difo.yaml, set: {budget.env_steps: 1500000}, seeds: [0, 1]}
