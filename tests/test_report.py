@@ -438,10 +438,11 @@ def test_a_departure_a_recipe_left_is_still_listed_for_its_older_runs(tmp_path: 
     for folder in arms.values():
         shutil.copytree(RESULTS / "pointmaze" / folder, results / folder)
     assert invoke("report", str(tmp_path / "results"), "--out", str(tmp_path / "out"))[0] == 0
-    rows = {line.split(" | ")[0]: line for line in (tmp_path / "out" / "pointmaze.md").read_text().splitlines()
-            if line.startswith("| `method.")}
-    assert rows["| `method.paired_noise`"].split(" | ")[3] == "difo"  # not the authors' arm, "difo [a]"
-    assert rows["| `method.state_normalizer`"].split(" | ")[3] == "difo"
+    page = (tmp_path / "out" / "pointmaze.md").read_text().splitlines()
+    rows = {cells[0]: cells[3] for cells in (line.split(" | ") for line in page)
+            if cells[0].startswith("| `method.")}
+    assert rows["| `method.paired_noise`"] == "difo"  # not the authors' arm, "difo [a]"
+    assert rows["| `method.state_normalizer`"] == "difo"
 
 
 def test_a_key_an_older_run_did_not_record_counts_at_the_value_it_keeps(tmp_path: Path) -> None:
