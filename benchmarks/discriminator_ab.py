@@ -38,12 +38,12 @@ def reach(group: Group) -> int:
     return min(run.progress() for run in group.runs)
 
 
-def cell(row: Row) -> str:
+def cell(row: Row, spec: str) -> str:
     scale, unit = (100.0, "%") if row.percent else (1.0, "")
     std = stats.seed_std(row.ours) if len(row.ours) > 1 else None
-    seeds = ", ".join(f"{v * scale:.1f}" for v in row.ours)
-    spread = f" ± {float(std) * scale:.1f}" if std is not None else ""
-    return f"{np.mean(row.ours) * scale:.1f}{unit}{spread} ({seeds})"
+    seeds = ", ".join(f"{v * scale:{spec}}" for v in row.ours)
+    spread = f" ± {float(std) * scale:{spec}}" if std is not None else ""
+    return f"{np.mean(row.ours) * scale:{spec}}{unit}{spread} ({seeds})"
 
 
 def bracket(low: float, high: float, scale: float, spec: str) -> str:
@@ -55,7 +55,10 @@ def main() -> None:
     parser.add_argument("a", type=Path, help="arm A: a folder of one recipe's runs (the authors' settings)")
     parser.add_argument("b", type=Path, help="arm B: a folder of the other recipe's runs (difo's)")
     parser.add_argument("--every", type=int, default=50_000, help="env steps between the rows")
+    parser.add_argument("--decimals", type=int, default=1,
+                        help="decimals of the figures (Sine's returns are hundredths)")
     args = parser.parse_args()
+    spec = f".{args.decimals}f"
     a, b = arm(args.a), arm(args.b)
     if a.task != b.task:
         raise SystemExit(f"the arms are of two tasks: {a.task}, {b.task}")
@@ -75,13 +78,14 @@ def main() -> None:
         scale = 100.0 if row_a.percent else 1.0
         diff = (np.mean(row_a.ours) - np.mean(row_b.ours)) * scale
         interval = stats.difference_interval(row_a.ours, row_b.ours)
-        shown = f"{diff:+.1f}" + (f" {bracket(*interval, scale, '+.1f')}" if interval else "")
+        shown = f"{diff:+{spec}}" + (f" {bracket(*interval, scale, '+' + spec)}" if interval else "")
         band = row_a.band
         paper = "–"
         if band is not None:
-            paper = f"{band.mean * scale:.1f} " + bracket(band.low, band.high, scale, ".1f")
+            paper = f"{band.mean * scale:{spec}} " + bracket(band.low, band.high, scale, spec)
         window = f"{steps_text(row_a.window[0])}–{steps_text(row_a.window[-1])}"
-        print(f"| {steps_text(at)} ({window}) | {cell(row_a)} | {cell(row_b)} | {shown} | {paper} |")
+        arms = f"{cell(row_a, spec)} | {cell(row_b, spec)}"
+        print(f"| {steps_text(at)} ({window}) | {arms} | {shown} | {paper} |")
         last = (row_a, row_b)
     if last is None:
         raise SystemExit("no step count where both arms have a training value")
@@ -93,8 +97,8 @@ def main() -> None:
     spread = float(max(stats.seed_std(row_a.ours), stats.seed_std(row_b.ours)))
     scale = 100.0 if row_a.percent else 1.0
     verdict = "below B by more than" if gap > spread else "not below B by more than"
-    print(f"\nat {steps_text(both)}: A is {verdict} the seeds' spread (B − A = {gap * scale:.1f}, "
-          f"larger seed std {spread * scale:.1f})")
+    print(f"\nat {steps_text(both)}: A is {verdict} the seeds' spread (B − A = {gap * scale:{spec}}, "
+          f"larger seed std {spread * scale:{spec}})")
 
 
 if __name__ == "__main__":

@@ -78,6 +78,7 @@ def test_train_says_its_plan_and_times_it_by_an_earlier_run(datasets_root: Path,
     from difo_cli import recipes
     from difo_cli.cli.training import say_plan
 
+    monkeypatch.chdir(tmp_path)  # not the checkout, whose docs/results may hold sine runs
     args = ("--datasets", str(datasets_root), "--runs", str(tmp_path))
     code, first = invoke("train", str(SMOKE / "sine-difo.yaml"), "--seed", "0", *args)
     assert code == 0 and "plan: 1 seed × 256 env steps of smoke-sine-difo" in first, first

@@ -22,6 +22,7 @@ from difo_cli.analysis import paper
 from difo_cli.analysis.curves import collect_curves
 from difo_cli.analysis.plots import learning_curves_figure
 from difo_cli.analysis.report import MARKER
+from difo_cli.analysis.text import number
 from difo_cli.cli import app
 from difo_cli.runfiles.layout import RunFiles, find_runs
 
@@ -427,6 +428,17 @@ def test_a_departure_is_listed_only_for_runs_whose_recipe_holds_it(tmp_path: Pat
     assert invoke("report", str(results), "--out", str(tmp_path / "after"))[0] == 0
     assert "| `method.disc_lr` | `0.0001` | `0.001` | difo method.disc_lr=0.001 |" in (
         tmp_path / "after" / "carracing.md").read_text()  # that run only, not the 1e-4 one
+
+
+def test_small_returns_keep_their_digits(tmp_path: Path) -> None:
+    """Sine's returns are hundredths: at 0.1 its two arms would both read -0.0 ± 0.0."""
+    assert (number(-0.037, False), number(-44.24, False), number(0.71, True)) == ("-0.037", "-44.2", "71.0%")
+    assert number(0.5, False, scale=440.5) == "0.5"  # a std beside a large mean keeps the mean's digits
+    shutil.copytree(RESULTS / "sine", tmp_path / "results" / "sine")
+    assert invoke("report", str(tmp_path / "results"), "--out", str(tmp_path / "out"))[0] == 0
+    page = (tmp_path / "out" / "sine.md").read_text()
+    assert "| difo | 2 (s0, s1) | 64k | -0.037 ± 0.001 [" in page
+    assert "| difo-authors | 2 (s0, s1) | 64k | -0.060 ± 0.009 [" in page
 
 
 def test_a_departure_a_recipe_left_is_still_listed_for_its_older_runs(tmp_path: Path) -> None:

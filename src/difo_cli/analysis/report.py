@@ -90,13 +90,13 @@ def _verdict(row: Row) -> str:
 
 
 def _ours(row: Row) -> str:
-    pct = row.percent
-    value = number(float(np.mean(row.ours)), pct)
+    pct, mean = row.percent, float(np.mean(row.ours))
+    value = number(mean, pct)
     if len(row.ours) > 1:
         interval = mean_interval(row.ours)
         assert interval is not None
-        value += (f" ± {number(float(seed_std(row.ours)), pct)} "
-                  f"[{number(interval[0], pct)}, {number(interval[1], pct)}]")
+        value += (f" ± {number(float(seed_std(row.ours)), pct, mean)} "
+                  f"[{number(interval[0], pct, mean)}, {number(interval[1], pct, mean)}]")
     return (f"{value} (k = {len(row.window)}, {steps_text(row.window[0])}–{steps_text(row.reached)})"
             if len(row.window) > 1 else f"{value} (k = 1, at {steps_text(row.reached)})")
 
@@ -107,7 +107,7 @@ def _paper(row: Row) -> str:
     b, pct = row.band, row.percent
     found = row.match.curve
     where = f" ({found.source}{', flat line' if found.flat else ''})" if found else ""
-    return f"{number(b.mean, pct)} [{number(b.low, pct)}, {number(b.high, pct)}]{where}"
+    return f"{number(b.mean, pct)} [{number(b.low, pct, b.mean)}, {number(b.high, pct, b.mean)}]{where}"
 
 
 def _wall(meta: dict[str, Any]) -> str:

@@ -33,9 +33,13 @@ def success_or_return(success: float, return_mean: float, padded: bool = False) 
     return f"return {return_mean:{'8' if padded else ''}.3f}"
 
 
-def number(value: float, percent: bool) -> str:
-    """A report's value: a success rate to 0.1% (``12.6%``), a return to 0.1 (``-44.2``)."""
-    return f"{value:.1%}" if percent else f"{value:,.1f}"
+def number(value: float, percent: bool, scale: float | None = None) -> str:
+    """A report's value: a success rate to 0.1% (``12.6%``), a return to 0.1 (``-44.2``), or to
+    0.001 where the figure it belongs to (``scale``: a cell's mean; the value itself unless
+    given) is under 1 in size, as Sine's returns are (``-0.037 ± 0.001``)."""
+    if percent:
+        return f"{value:.1%}"
+    return f"{value:,.3f}" if abs(value if scale is None else scale) < 1 else f"{value:,.1f}"
 
 
 def steps_text(steps: float) -> str:

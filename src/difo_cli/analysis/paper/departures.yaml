@@ -213,8 +213,10 @@ authors:
       (75.4% ± 7.9 against 77.2% ± 6.8 over 178k–200k; paper 76.4 [73.4, 79.4]) and Walker (440.5
       ± 55.9 against 529.7 ± 317.4 over 262k–300k; paper 381.0 [319.1, 443.0]), though difo's led
       Walker by more than the spread from 100k to 250k (236.4 against −75.8 at 100k). Sine keeps
-      difo's settings, chosen by measurement (the authors have none for it); the pixel recipes
-      but CloseDrawer's DIFO are unmeasured with theirs
+      difo's three settings (the authors have none for it): with theirs its training return over
+      56k–64k is −0.060 ± 0.009 against difo's −0.037 ± 0.001 (two seeds each, the demos' own
+      −0.038), below by more than the spread; the pixel recipes but CloseDrawer's DIFO are
+      unmeasured with theirs
   - recipes: [recipes/sine.yaml, "recipes/sine/{difo,difo-uncond}.yaml"]
     earlier_recipes: ["recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}.yaml", "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/{difo,difo-uncond}.yaml",
                       "recipes/antmaze/difo-{25,50,100,200}.yaml"]
@@ -228,7 +230,8 @@ authors:
       so its map moves while the discriminator learns. The state recipes but Sine's take theirs:
       on Kitchen it rescues DIFO (issue 43, row 1: seed 1 to 98% at 1M with it, 0% to 300k
       without it), and with the authors' noise and L_MSE it is not below difo's on PointMaze and
-      Walker (row 2; see method.paired_noise). Sine keeps the settings it was measured with
+      Walker (row 2; see method.paired_noise). On Sine the authors' three settings are below
+      difo's (see method.paired_noise), so Sine keeps difo's
   - recipes: ["recipes/{sine,pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/{gaifo,waifo,airlfo}.yaml"]
     key: method.state_normalizer
     authors: running mean and std (imitation's RunningNorm, updated on every training batch)
@@ -250,5 +253,5 @@ authors:
       all rows with the agent rows zeroed (notes §6 item 3), half of that on equal halves: the
       same λ_MSE = 1 weighs their L_MSE half as much against the BCE term. `mse_average: batch`
       is theirs (issue 43's campaign ran it as `mse_weight: 0.5`, the same loss), and the state
-      recipes but Sine's take it with the authors' noise and map (row 2; see method.paired_noise);
-      the pixel recipes are unmeasured with it
+      recipes but Sine's take it with the authors' noise and map (row 2; Sine's A/B: see
+      method.paired_noise); the pixel recipes are unmeasured with it
