@@ -22,7 +22,7 @@ import numpy as np
 from difo_cli.analysis import levels, stats
 from difo_cli.analysis.comparison import Group, Row, compare
 from difo_cli.analysis.curves import one_run_per_seed
-from difo_cli.analysis.text import steps_text
+from difo_cli.analysis.text import number, steps_text
 from difo_cli.runfiles.layout import find_runs
 
 
@@ -38,16 +38,17 @@ def reach(group: Group) -> int:
     return min(run.progress() for run in group.runs)
 
 
-def cell(row: Row, spec: str) -> str:
-    scale, unit = (100.0, "%") if row.percent else (1.0, "")
-    std = stats.seed_std(row.ours) if len(row.ours) > 1 else None
-    seeds = ", ".join(f"{v * scale:{spec}}" for v in row.ours)
-    spread = f" ± {float(std) * scale:{spec}}" if std is not None else ""
-    return f"{np.mean(row.ours) * scale:{spec}}{unit}{spread} ({seeds})"
+def cell(row: Row) -> str:
+    """Mean ± seed std (the seeds), in the report's digits (``text.number``)."""
+    mean, pct = float(np.mean(row.ours)), row.percent
+    seeds = ", ".join(number(v, pct, mean) for v in row.ours)
+    spread = f" ± {number(float(stats.seed_std(row.ours)), pct, mean)}" if len(row.ours) > 1 else ""
+    return f"{number(mean, pct)}{spread} ({seeds})"
 
 
-def bracket(low: float, high: float, scale: float, spec: str) -> str:
-    return f"[{low * scale:{spec}}, {high * scale:{spec}}]"
+def signed(value: float, percent: bool, scale: float) -> str:
+    """A difference in the report's digits, with its sign."""
+    return ("+" if value >= 0 else "") + number(value, percent, scale)
 
 
 def main() -> None:
@@ -55,10 +56,7 @@ def main() -> None:
     parser.add_argument("a", type=Path, help="arm A: a folder of one recipe's runs (the authors' settings)")
     parser.add_argument("b", type=Path, help="arm B: a folder of the other recipe's runs (difo's)")
     parser.add_argument("--every", type=int, default=50_000, help="env steps between the rows")
-    parser.add_argument("--decimals", type=int, default=1,
-                        help="decimals of the figures (Sine's returns are hundredths)")
     args = parser.parse_args()
-    spec = f".{args.decimals}f"
     a, b = arm(args.a), arm(args.b)
     if a.task != b.task:
         raise SystemExit(f"the arms are of two tasks: {a.task}, {b.task}")
@@ -75,16 +73,18 @@ def main() -> None:
         row_a, row_b = compare(a, found, at), compare(b, found, at)
         if row_a is None or row_b is None:
             continue
-        scale = 100.0 if row_a.percent else 1.0
-        diff = (np.mean(row_a.ours) - np.mean(row_b.ours)) * scale
+        pct = row_a.percent
+        diff = float(np.mean(row_a.ours) - np.mean(row_b.ours))
         interval = stats.difference_interval(row_a.ours, row_b.ours)
-        shown = f"{diff:+{spec}}" + (f" {bracket(*interval, scale, '+' + spec)}" if interval else "")
+        shown = signed(diff, pct, diff) + (
+            f" [{signed(interval[0], pct, diff)}, {signed(interval[1], pct, diff)}]" if interval else "")
         band = row_a.band
         paper = "–"
         if band is not None:
-            paper = f"{band.mean * scale:{spec}} " + bracket(band.low, band.high, scale, spec)
+            paper = (f"{number(band.mean, pct)} "
+                     f"[{number(band.low, pct, band.mean)}, {number(band.high, pct, band.mean)}]")
         window = f"{steps_text(row_a.window[0])}–{steps_text(row_a.window[-1])}"
-        arms = f"{cell(row_a, spec)} | {cell(row_b, spec)}"
+        arms = f"{cell(row_a)} | {cell(row_b)}"
         print(f"| {steps_text(at)} ({window}) | {arms} | {shown} | {paper} |")
         last = (row_a, row_b)
     if last is None:
@@ -95,10 +95,9 @@ def main() -> None:
         return
     gap = float(np.mean(row_b.ours) - np.mean(row_a.ours))
     spread = float(max(stats.seed_std(row_a.ours), stats.seed_std(row_b.ours)))
-    scale = 100.0 if row_a.percent else 1.0
     verdict = "below B by more than" if gap > spread else "not below B by more than"
-    print(f"\nat {steps_text(both)}: A is {verdict} the seeds' spread (B − A = {gap * scale:{spec}}, "
-          f"larger seed std {spread * scale:{spec}})")
+    print(f"\nat {steps_text(both)}: A is {verdict} the seeds' spread (B − A = "
+          f"{number(gap, row_a.percent)}, larger seed std {number(spread, row_a.percent, gap)})")
 
 
 if __name__ == "__main__":
