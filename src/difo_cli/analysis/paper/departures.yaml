@@ -197,8 +197,11 @@ departures:
 authors:
   - recipes: ["recipes/{sine,carracing}.yaml", "recipes/{sine,carracing}/difo.yaml",
               "recipes/{sine,carracing,drawer}/difo-uncond.yaml"]
-    earlier_recipes: ["recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,drawer}.yaml", "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave,drawer}/difo.yaml",
-                      "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/difo-uncond.yaml", "recipes/antmaze/difo-{25,50,100,200}.yaml"]
+    earlier_recipes: [&state_top "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}.yaml",
+                      &state_difo "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/difo.yaml",
+                      &state_uncond "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/difo-uncond.yaml",
+                      &antmaze_counts "recipes/antmaze/difo-{25,50,100,200}.yaml",
+                      "recipes/drawer.yaml", "recipes/drawer/difo.yaml"]
     key: method.paired_noise
     authors: false
     recipe: true
@@ -218,8 +221,7 @@ authors:
       −0.038), below by more than the spread; the pixel recipes but CloseDrawer's DIFO are
       unmeasured with theirs
   - recipes: [recipes/sine.yaml, "recipes/sine/{difo,difo-uncond}.yaml"]
-    earlier_recipes: ["recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}.yaml", "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/{difo,difo-uncond}.yaml",
-                      "recipes/antmaze/difo-{25,50,100,200}.yaml"]
+    earlier_recipes: [*state_top, *state_difo, *state_uncond, *antmaze_counts]
     key: method.state_normalizer
     authors: authors-minmax
     recipe: expert-range
@@ -243,8 +245,7 @@ authors:
       authors' widening MinMaxNorm, which difo's DIFO recipes take, is their DIFO's, not their
       baselines')
   - recipes: ["recipes/{sine,carracing,drawer}.yaml", "recipes/{sine,carracing,drawer}/difo.yaml"]
-    earlier_recipes: ["recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}.yaml", "recipes/{pointmaze,pointmaze-umaze,antmaze,antmaze-noisy,fetchpush,door,walker,microwave}/difo.yaml",
-                      "recipes/antmaze/difo-{25,50,100,200}.yaml"]
+    earlier_recipes: [*state_top, *state_difo, *antmaze_counts]
     key: method.mse_average
     authors: batch
     recipe: expert
