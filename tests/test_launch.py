@@ -2,6 +2,7 @@
 and a real local Ray cluster."""
 
 import os
+import re
 import secrets
 import shutil
 import signal
@@ -58,6 +59,10 @@ def test_parallel_seeds_survive_a_killed_worker(tmp_path: Path) -> None:
     by_seed = {run.meta()["seed"]: run for run in RunDir.find(runs)}
     assert by_seed[5].meta()["status"] == "finished"
     assert by_seed[5].metrics()[-1]["env_steps"] >= 2048  # the survivor ran its whole budget
+    # a log line per evaluation, not per progress report: Sine's NaN success never equals itself
+    evaluations = (by_seed[5].path / "eval.csv").read_text().splitlines()[1:]
+    logged = [line for line in out.splitlines() if re.match(r"seed 5 +[\d,]+ env steps  eval ", line)]
+    assert len(logged) == len(evaluations) == 4, out
     # killed mid-run: never marked finished, and `difo runs` shows it stopped
     assert by_seed[6].meta()["status"] == "running" and by_seed[6].status() == "stopped"
     code = subprocess.run(difo("runs", str(runs)), cwd=ROOT, capture_output=True, text=True,

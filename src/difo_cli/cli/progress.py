@@ -46,7 +46,7 @@ def expert_training_printer() -> Callable[[TrainingProgress], None]:
 def _progress_printer(bar: ProgressBar, task_id: TaskID) -> Callable[[Progress], None]:
     """Render the trainer's progress reports on a rich bar; when the output is not a terminal
     (a log file), print one line per evaluation instead."""
-    last_logged: list[object] = [None]
+    last_logged = [-1]  # the step of the evaluation last printed
 
     def update(p: Progress) -> None:
         info = f"{p.steps_per_s:6.0f} {p.unit.split()[-1]}/s"
@@ -56,8 +56,8 @@ def _progress_printer(bar: ProgressBar, task_id: TaskID) -> Callable[[Progress],
             info += "  eval " + success_or_return(p.last_eval.success_rate, p.last_eval.return_mean,
                                                   padded=True)
         bar.update(task_id, completed=p.steps, info=info)
-        if not console.is_terminal and p.last_eval is not None and p.last_eval is not last_logged[0]:
-            last_logged[0] = p.last_eval
+        if not console.is_terminal and p.last_eval is not None and p.eval_steps != last_logged[0]:
+            last_logged[0] = p.eval_steps
             console.print(f"{p.steps:>10,} {p.unit}  {info.strip()}", highlight=False)
 
     return update
@@ -79,7 +79,7 @@ class SeedBoard:
         self.labels = labels
         self.rows = [{"state": "queued", "steps": "", "speed": "", "left": "", "eval": "", "run": ""}
                      for _ in labels]
-        self.last_eval: dict[int, object] = {}
+        self.eval_steps: dict[int, int] = {}  # per job, the step of its evaluation last logged
 
     def update(self, index: int, report: object) -> str | None:
         """Record a report; returns a log line when an evaluation is new (for non-terminals)."""
@@ -99,9 +99,9 @@ class SeedBoard:
         if e is None:
             return None
         row["eval"] = success_or_return(e.success_rate, e.return_mean)
-        if self.last_eval.get(index) == e:
+        if self.eval_steps.get(index) == report.eval_steps:
             return None
-        self.last_eval[index] = e
+        self.eval_steps[index] = report.eval_steps
         return (f"{self.labels[index]} {report.steps:>10,} {report.unit}  eval {row['eval']}  "
                 f"left {row['left']}")
 

@@ -62,7 +62,9 @@ class RunSink(Protocol):
 
 
 class Progress(NamedTuple):
-    """One progress report; ``unit`` is what ``steps`` counts (env steps, or BC's batches)."""
+    """One progress report; ``unit`` is what ``steps`` counts (env steps, or BC's batches), and
+    ``eval_steps`` where ``last_eval`` was taken: an evaluation is new when that moves (equality
+    of results cannot tell, NaN success on return tasks never equals itself)."""
 
     steps: int
     total_steps: int
@@ -71,6 +73,7 @@ class Progress(NamedTuple):
     train_return_mean: float
     last_eval: EvalResult | None
     unit: str = "env steps"
+    eval_steps: int = -1
 
 
 ProgressFn = Callable[[Progress], None]

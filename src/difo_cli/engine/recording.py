@@ -258,7 +258,7 @@ class Recorder:
     def report(self, steps: int, train_success_rate: float, train_return_mean: float) -> None:
         if self.progress is not None:
             self.progress(Progress(steps, self.total_steps, self.steps_per_s(steps), train_success_rate,
-                                   train_return_mean, self.last_eval, self.unit))
+                                   train_return_mean, self.last_eval, self.unit, self.last_eval_step))
 
     def close(self) -> None:
         self.eval_venv.close()

@@ -100,13 +100,13 @@ def _train_logged(index: int, job: SeedJob, log_path: Path, reports: Any, log: I
     from difo_cli.workflows.training import resume, train
 
     torch.set_num_threads(job.recipe.torch_threads or job.torch_threads)
-    last_put: list[Any] = [0.0, None]  # when, and with which evaluation
+    last_put: list[Any] = [0.0, -1]  # when, and the step of the evaluation it carried
 
     def report(p: Progress) -> None:
         """At most two reports a second, but every new evaluation and the last step."""
         now = time.monotonic()
-        if now - last_put[0] >= 0.5 or p.steps >= p.total_steps or p.last_eval is not last_put[1]:
-            last_put[:] = [now, p.last_eval]
+        if now - last_put[0] >= 0.5 or p.steps >= p.total_steps or p.eval_steps != last_put[1]:
+            last_put[:] = [now, p.eval_steps]
             reports.put((index, p))
 
     created: list[Path] = []
