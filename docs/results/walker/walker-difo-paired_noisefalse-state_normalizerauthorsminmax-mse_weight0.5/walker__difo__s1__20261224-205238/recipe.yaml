@@ -39,6 +39,7 @@ method:
   n_reward_samples: 1
   paired_noise: false
   mse_on_agent: false
+  mse_average: expert
 rl:
   algo: sac
   lr: 0.0003
@@ -57,7 +58,7 @@ rl:
   gradient_steps: 8
   normalize_obs: true
 budget:
-  env_steps: 300000
+  env_steps: 1000000
   batches: null
 eval:
   every: 10000
