@@ -211,3 +211,75 @@ def test_a_dry_run_plans_around_a_run_another_sweep_is_training(tmp_path: Path) 
     assert shown.exit_code == 0, shown.output
     said = " ".join(shown.output.split())
     assert "4 runs: 3 to run (0 resumed, 2 extended), 1 being trained by another sweep, 0 finished" in said
+
+
+def committed_sine(tmp_path: Path) -> tuple[Path, list[str]]:
+    """docs/results-style copies of record of two Sine runs at 256 env steps: seed 0 finished,
+    seed 1 stopped there on its way to 512 (as if its machine went down)."""
+    from difo_cli.runfiles.rundir import copy_results
+
+    trained, committed = tmp_path / "trained", tmp_path / "committed"
+    extra = [*FIXED, "checkpoint.at_fractions=[]"]
+    for seed, budget in ((0, 256), (1, 512)):
+        run, _ = training.train(resolve(recipes.load(SINE, [*extra, "budget.env_steps=256"]), DATASETS),
+                                seed, trained, "pytest")
+        if budget != 256:
+            text = (run.path / "recipe.yaml").read_text()
+            (run.path / "recipe.yaml").write_text(text.replace("env_steps: 256", f"env_steps: {budget}"))
+            run.update_meta(status="stopped")
+        copy_results(run, committed)
+    return committed, extra
+
+
+def test_a_sweep_on_a_replaced_machine_restores_the_finished_runs_it_needs_no_further(tmp_path: Path) -> None:
+    """``--restore-from docs/results``: a finished copy of record at the sweep's budget is put
+    back and skipped; one the sweep takes further, or one that stopped short, has no resume
+    point in its copy and is trained again, and the output says why."""
+    import subprocess
+
+    from test_launch import difo
+
+    from difo_cli.launching.sweeps import committed_runs, grid_points, load_spec
+
+    committed, extra = committed_sine(tmp_path)
+    later = spec_at(tmp_path, 256, 384)
+    found = committed_runs(grid_points(load_spec(later), later, tuple(extra)), tmp_path / "runs", committed)
+    assert [(c.seed, c.why is None) for c in found] == [(0, False), (1, False)]
+    assert "a later point takes it to 384" in str(found[0].why)
+    assert "stopped at 256 of 512" in str(found[1].why)
+
+    runs, spec = tmp_path / "runs", spec_at(tmp_path, 256)
+    cmd = [*difo("sweep", str(spec), "--jobs", "1", "--runs", str(runs), "--datasets", str(DATASETS),
+                 "--restore-from", str(committed)), *[a for o in extra for a in ("--set", o)]]
+    done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600,
+                          env={**__import__("os").environ, "COLUMNS": "250"})
+    assert done.returncode == 0, done.stdout + done.stderr
+    said = " ".join(done.stdout.split())
+    assert "trained again: stopped at 256 of 512" in said
+    assert "2 runs: 1 to run (0 resumed), 1 finished already" in said
+    found_runs = RunDir.find(runs)
+    by_seed = {r.seed(): r for r in found_runs}
+    assert len(found_runs) == 2  # the stopped copy stays out: one run per seed
+    (copy,) = (p.parent for p in (committed / "sine").glob("*/*s0*/meta.json"))
+    assert by_seed[0].path.name == copy.name and not (by_seed[0].path / "checkpoints").exists()
+    assert by_seed[0].metrics() == RunDir(copy).metrics()  # the copy of record, as it was
+    assert by_seed[1].status() == "finished" and (by_seed[1].path / "checkpoints").is_dir()  # trained here
+
+
+def test_a_sweep_refuses_to_extend_a_finished_run_that_has_no_resume_point(tmp_path: Path) -> None:
+    """A copy of record put back by hand (no checkpoints) that a later point would extend: the
+    sweep says so before anything runs, and --status shows it, instead of a failed job."""
+    committed, extra = committed_sine(tmp_path)
+    runs = tmp_path / "runs"
+    shutil.copytree(committed / "sine", runs)
+    spec = spec_at(tmp_path, 256, 384)
+    sets_ = [a for o in extra for a in ("--set", o)]
+    assert_refused(["sweep", str(spec), "--runs", str(runs), "--datasets", str(DATASETS), *sets_],
+                   "finished, with no resume point (checkpoints/resume/), so the point at 384 cannot "
+                   "extend it", (tmp_path,))
+    shown = CliRunner().invoke(app, ["sweep", str(spec), "--status", "--runs", str(runs), *sets_],
+                               env={"COLUMNS": "250"})
+    assert shown.exit_code == 0, shown.output
+    assert "cannot extend to 384: the finished run has no resume point" in " ".join(shown.output.split())
+    assert_refused(["sweep", str(spec), "--dry-run", "--restore-from", str(committed), "--runs", str(runs)],
+                   "--restore-from writes runs; give it without --status and --dry-run", (tmp_path,))

@@ -8,6 +8,8 @@
 #     --jobs 2 --set torch_threads=1 --set checkpoint.every=49152 --set 'checkpoint.at_fractions=[]'
 #   difo sweep recipes/sweeps/issue43-campaign.yaml --status --runs $HOME/difo-runs/campaign  # where it stands
 #   difo copy-results $HOME/difo-runs/campaign --to docs/results    # before each commit
+# On a machine that lost $HOME/difo-runs, add --restore-from docs/results to the first command:
+# the finished runs no later point extends are put back from their committed copies and skipped.
 # Run it from a clone of its own (with its own venv), not the checkout being worked on: the
 # sweep's workers are spawned processes that import difo when they start, so an edit in
 # progress would reach the runs started after it.

@@ -171,6 +171,10 @@ def sweep(
         "Print where each run stands (finished, running, stopped, failed, pending; steps of its "
         "budget, recent steps/s, ETA), the totals, and what the next sweep would do; writes nothing."
     ))] = False,
+    restore_from: Annotated[Path | None, typer.Option(help=(
+        "Copies of record (docs/results, from difo copy-results) to put back first: each finished "
+        "run the sweep needs no further that the runs root lacks is restored and skipped, not "
+        "trained again (a replaced machine)."))] = None,
     runs: RunsOpt = Path("runs"),
     datasets: DatasetsOpt = Path("datasets"),
 ) -> None:
@@ -181,13 +185,17 @@ def sweep(
         check_range("--jobs", jobs, 1, what="runs at once")
         if status and dry_run:
             raise DifoError("--status and --dry-run both only print; give one of them")
+        if restore_from is not None and (status or dry_run):
+            raise DifoError("--restore-from writes runs; give it without --status and --dry-run")
         check_root("--runs", runs, write=not (dry_run or status))
         check_root("--datasets", datasets, write=False)
+        if restore_from is not None:
+            check_root("--restore-from", restore_from, write=False)
         where = training.Where(runs, datasets, command_line(ctx), launcher, address, jobs)
         if status:
             training.print_sweep_status(spec_path, set_ or [], where)
             return
-        training.run_sweep(spec_path, set_ or [], dry_run, where)
+        training.run_sweep(spec_path, set_ or [], dry_run, where, restore_from)
 
 
 @app.command(name="runs")

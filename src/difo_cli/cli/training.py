@@ -20,7 +20,7 @@ from difo_cli.cli.render import console, print_problem, print_results, print_tab
 
 if TYPE_CHECKING:
     from difo_cli.launching.jobs import SeedJob, SeedOutcome
-    from difo_cli.launching.sweeps import SweepPoint
+    from difo_cli.launching.sweeps import CommittedRun, SweepPoint
     from difo_cli.recipes import Recipe
     from difo_cli.runfiles.rundir import RunDir
     from difo_cli.workflows.spec import RunSpec
@@ -218,26 +218,55 @@ def _print_outcomes(outcomes: Sequence[SeedOutcome], labels: Sequence[str] | Non
         raise typer.Exit(1)
 
 
-def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where) -> None:
-    """Plan the sweep, print the plan, and (unless ``dry_run``) run what is not finished."""
-    from difo_cli.launching.sweeps import check_not_swept, grid_points, hold, load_spec, plan
+def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where,
+              restore_from: Path | None = None) -> None:
+    """Plan the sweep, print the plan, and (unless ``dry_run``) run what is not finished, after
+    putting back the copies of record ``restore_from`` holds of finished runs."""
+    from difo_cli.launching.sweeps import (
+        check_extensible,
+        check_not_swept,
+        committed_runs,
+        grid_points,
+        hold,
+        load_spec,
+        plan,
+        restore,
+    )
 
     spec = load_spec(spec_path)
     grid = grid_points(spec, spec_path, tuple(sets))  # every recipe resolved once
     if not dry_run:
         check_not_swept(where.runs, [p.recipe.name for p in grid])
     points = plan(spec, spec_path, where.runs, tuple(sets), running_ok=dry_run, grid=grid)
+    copies = committed_runs(grid, where.runs, restore_from) if restore_from is not None else []
+    restored = {(c.name, c.seed) for c in copies if c.why is None}
     todo = [pt for pt in points if pt.action not in ("skip", "running")]
     if dry_run:  # a dry run may plan a sweep whose demos are still to be collected, or that runs
         _print_plan(spec.name, points, todo)
         return
-    check_before_launch([pt.recipe for pt in todo], where.datasets)
+    check_extensible(todo)
+    check_before_launch([pt.recipe for pt in todo if (pt.recipe.name, pt.seed) not in restored],
+                        where.datasets)
     with hold(where.runs, [pt.recipe.name for pt in points]):  # a second sweep of them is refused
+        if restore_from is not None:
+            found = committed_runs(grid, where.runs, restore_from)
+            restore(found)
+            _print_restored(found, restore_from)
         points = plan(spec, spec_path, where.runs, tuple(sets), grid=grid)  # now that no other sweep runs
         todo = [pt for pt in points if pt.action != "skip"]
         _print_plan(spec.name, points, todo)
         if todo:
             _sweep(points, todo, where)
+
+
+def _print_restored(found: Sequence[CommittedRun], committed: Path) -> None:
+    listing = table("run", "seed", "status", "progress", "copy of record", wrap=("copy of record",),
+                    title=f"from {committed}")
+    for item in found:
+        listing.add_row(item.name, str(item.seed), item.copy.status(),
+                        f"{item.copy.progress():,}", f"restored to {item.target}" if item.why is None
+                        else f"trained again: {item.why} ({item.copy.path})")
+    print_table(listing)
 
 
 def print_sweep_status(spec_path: Path, sets: list[str], where: Where) -> None:
@@ -279,6 +308,8 @@ def print_sweep_status(spec_path: Path, sets: list[str], where: Where) -> None:
 def _next_action(pt: SweepPoint) -> str:
     """What the next ``difo sweep`` of the spec does with this point."""
     to = f" to {pt.recipe.budget.total:,}" if pt.budget is not None or pt.action == "extend" else ""
+    if pt.no_resume_point:
+        return f"cannot extend{to}: the finished run has no resume point (move it out to train it again)"
     return {"skip": "skip (at or past its budget)", "running": "wait: a sweep is training it",
             "train": "train a new run", "resume": f"resume{to} from its resume point",
             "extend": f"extend{to}" + (f" once line {pt.after + 1} has finished" if pt.after is not None

@@ -37,7 +37,7 @@ from difo_cli.errors import RecipeError, RunError, clip, shorten
 from difo_cli.recipes import Recipe
 from difo_cli.runfiles.files import held_by, lock_holder, try_lock, write_error
 from difo_cli.runfiles.layout import META, rate_here_or_committed
-from difo_cli.runfiles.rundir import RunDir
+from difo_cli.runfiles.rundir import RunDir, copy_run_files
 
 Seeds = Annotated[list[Annotated[int, Field(ge=0, lt=2**32)]], Field(min_length=1)]
 
@@ -91,6 +91,7 @@ class SweepPoint:
     run: Path | None = None
     after: int | None = None
     new_budget: bool = False  # the run goes on to this point's budget, not its recipe's
+    no_resume_point: bool = False  # ``extend`` of a finished run that has none: it cannot be done
 
     @property
     def budget(self) -> tuple[str, int] | None:
@@ -202,6 +203,7 @@ class _Chain:
     finished: bool
     index: int | None = None  # the point of the plan that trains, resumes or extends it last
     running: bool = False
+    extendable: bool = True  # a finished run has the resume point an extension goes on from
 
     @classmethod
     def of(cls, runs: list[RunDir], recipe: Recipe, seed: int, running_ok: bool = False) -> _Chain:
@@ -214,7 +216,7 @@ class _Chain:
         if finished and not running:
             run = _same_recipe(finished[-1], recipe)
             total = run.recipe().budget.total
-            return cls(run, total, total, True)
+            return cls(run, total, total, True, extendable=run.has_resume_point())
         if running:
             raise RunError(f"{recipe.name} seed {seed} is running already; wait for it or stop it")
         if resumable:
@@ -243,9 +245,73 @@ class _Chain:
             point = SweepPoint(recipe, seed, overrides, "train")
         else:
             point = SweepPoint(recipe, seed, overrides, "extend" if self.finished else "resume", path,
-                               new_budget=self.target != total)
+                               new_budget=self.target != total, no_resume_point=not self.extendable)
         self.target, self.index = total, index
         return point
+
+
+def check_extensible(todo: Iterable[SweepPoint]) -> None:
+    """Refuse, before anything runs, a sweep that would extend a finished run without a resume
+    point (its checkpoints deleted, or a copy of record put back): it would fail once launched."""
+    for pt in todo:
+        if pt.no_resume_point and pt.run is not None:
+            raise RunError(f"{pt.run}: finished, with no resume point (checkpoints/resume/), so the "
+                           f"point at {pt.recipe.budget.total:,} cannot extend it; move it out of "
+                           f"{pt.run.parent} to train seed {pt.seed} again from the start")
+
+
+@dataclass(frozen=True)
+class CommittedRun:
+    """A copy of record of one (recipe name, seed) of a sweep that the runs root lacks, and what
+    a sweep does with it: ``restore`` it (``target``), or ``why`` it is trained again instead."""
+
+    name: str
+    seed: int
+    copy: RunDir
+    target: Path
+    why: str | None = None  # None: restored
+
+
+def committed_runs(grid: list[GridPoint], runs_root: Path, committed: Path) -> list[CommittedRun]:
+    """The copies of record (``difo copy-results``: small files, no checkpoints) under
+    ``<committed>/<task>/<name>/`` of the runs a sweep has points for and the runs root has not
+    (a machine replaced, its run directories gone): per recipe name and seed, the newest finished
+    copy is restored when it ran the recipe the sweep gives now to at least every budget the sweep
+    gives it, so the sweep skips it instead of training it again. A copy that stopped short, or
+    that a later point extends, has no resume point to go on from; it stays where it is."""
+    chains: dict[tuple[str, int], tuple[Recipe, int]] = {}
+    for recipe, _, seeds in grid:
+        for seed in seeds:
+            _, budget = chains.get((recipe.name, seed), (recipe, 0))
+            chains[(recipe.name, seed)] = recipe, max(budget, recipe.budget.total)
+    out = []
+    for (name, seed), (recipe, budget) in chains.items():
+        if _runs_by_seed(runs_root / name).get(seed):
+            continue
+        copies = _runs_by_seed(committed / recipe.task / name).get(seed, [])
+        if not copies:
+            continue
+        ranked = sorted(copies, key=lambda r: (r.status() == "finished", str(r.meta().get("started", ""))))
+        copy = ranked[-1]
+        target = runs_root / name / copy.path.name
+        state, reached, ran = copy.status(), copy.progress(), copy.recipe()
+        why = None
+        if changed := _differing_keys(ran, recipe):
+            why = f"it ran another recipe than the sweep now gives (keys {', '.join(changed[:3])})"
+        elif state != "finished":
+            why = f"{state} at {reached:,} of {ran.budget.total:,}, and a copy keeps no resume point"
+        elif ran.budget.total < budget:
+            why = (f"finished at {reached:,}; a later point takes it to {budget:,}, and a copy keeps no "
+                   "resume point to extend it from")
+        out.append(CommittedRun(name, seed, copy, target, why))
+    return out
+
+
+def restore(found: Iterable[CommittedRun]) -> None:
+    """Copy the restorable ones back into the runs root, each whole or not at all."""
+    for item in found:
+        if item.why is None:
+            copy_run_files(item.copy, item.target)
 
 
 SWEEP_LOCK = ".sweep.lock"

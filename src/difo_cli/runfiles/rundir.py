@@ -89,6 +89,13 @@ def copy_results(run: RunFiles, to: Path) -> Path:
     as far as its whole lines go."""
     recipe = run.recipe_data()
     target = to / str(recipe.get("task")) / str(recipe.get("name")) / run.path.name
+    copy_run_files(run, target)
+    return target
+
+
+def copy_run_files(run: RunFiles, target: Path) -> None:
+    """The run's :data:`RESULT_FILES` (whole lines of the appended ones) as the folder
+    ``target``, written whole or not at all."""
 
     def write(tmp: Path) -> None:
         tmp.mkdir(parents=True)
@@ -100,7 +107,6 @@ def copy_results(run: RunFiles, to: Path) -> Path:
                 write_file(tmp / name, data)
 
     atomic_dir(target, write)
-    return target
 
 
 class RunDir(RunFiles):
