@@ -26,13 +26,12 @@ from difo_cli.errors import RecipeError
 from difo_cli.methods.depo import DePOPolicy, DePOTrainer, idm_loss, planner_loss
 from difo_cli.rewards.normalizers import StateNormalizer
 from difo_cli.rl.agents import derived_seed
+from difo_cli.runfiles.layout import TIMING_COLUMNS
 from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows import training
 from difo_cli.workflows.evaluation import load_policy
 from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import make_trainer
-
-TIMING = {"wall_s", "train/steps_per_s"}
 
 
 def tiny_policy(obs_dim: int = 2, act_dim: int = 1) -> DePOPolicy:
@@ -223,7 +222,7 @@ def rows(run: RunDir) -> tuple[list[str], list[float]]:
     """The run's metrics and eval rows without timing, as JSON text (NaN compares equal), and
     the training return apart: a resume point keeps episode returns as Python floats, so their
     mean can differ in the last bits."""
-    texts = [json.dumps({k: v for k, v in r.items() if k not in TIMING and k != "train/return_mean"},
+    texts = [json.dumps({k: v for k, v in r.items() if k not in TIMING_COLUMNS and k != "train/return_mean"},
                         sort_keys=True) for r in [*run.metrics(), *run.evals()]]
     return texts, [r["train/return_mean"] for r in run.metrics()]
 

@@ -28,23 +28,18 @@ from difo_cli import recipes
 from difo_cli.cli import app
 from difo_cli.errors import RunError
 from difo_cli.runfiles import stopping
+from difo_cli.runfiles.layout import untimed as comparable
 from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows import training
 from difo_cli.workflows.spec import resolve
 
 DATASETS = ROOT / "datasets"
-TIMING = {"wall_s", "train/steps_per_s"}
 SINE = SMOKE / "sine-difo.yaml"
 FIXED = ["torch_threads=1", "precision=fp32"]  # the same numbers in every process
 
 
 def sets(*overrides: str) -> list[str]:
     return [a for o in [*FIXED, *overrides] for a in ("--set", o)]
-
-
-def comparable(rows: list[dict[str, Any]]) -> list[str]:
-    """Rows without timing, as JSON text (NaN equal to NaN)."""
-    return [json.dumps({k: v for k, v in r.items() if k not in TIMING}, sort_keys=True) for r in rows]
 
 
 def wait_for(condition: Callable[[], bool], what: str, timeout: float = 180) -> None:

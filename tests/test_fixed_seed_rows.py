@@ -29,13 +29,13 @@ import pytest
 
 from difo_cli import recipes
 from difo_cli.methods.registry import METHODS
+from difo_cli.runfiles.layout import TIMING_COLUMNS
 from difo_cli.versions import package_versions
 from difo_cli.workflows.spec import resolve
 from difo_cli.workflows.training import train
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN_DIR = Path(__file__).parent / "golden" / "fixed_seed_rows"
-TIMING = {"wall_s", "train/steps_per_s"}
 PPO = ("rl={algo: ppo, n_envs: 4, n_steps: 16, batch_size: 32, n_epochs: 2, "
        "net_arch: [32, 32], disc_buffer_size: 1000}")
 ADVERSARIAL = sorted(n for n, m in METHODS.items() if m.discriminator_cls is not None)
@@ -59,8 +59,8 @@ def rows_of(name: str, algo: str, datasets_root: Path, runs_root: Path) -> dict[
     overrides = ["torch_threads=1", "precision=fp32", *([PPO] if algo == "ppo" else [])]
     recipe = recipes.load(ROOT / "recipes" / "smoke" / f"sine-{name}.yaml", overrides)
     run, _ = train(resolve(recipe, datasets_root), 0, runs_root, "pytest")
-    metrics = [{k: v for k, v in row.items() if k not in TIMING} for row in run.metrics()]
-    evals = [{k: v for k, v in row.items() if k not in TIMING} for row in run.evals()]
+    metrics = [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in run.metrics()]
+    evals = [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in run.evals()]
     return json.loads(json.dumps({"metrics": metrics, "eval": evals}))
 
 

@@ -22,11 +22,10 @@ from difo_cli.methods.iq_learn import IQLearnConfig, IQLearnSAC, IQLearnTrainer,
 from difo_cli.rewards.nets import TransitionBatch
 from difo_cli.rl.agents import AgentClasses, SACConfig
 from difo_cli.rl.backends import build_agent
+from difo_cli.runfiles.layout import TIMING_COLUMNS
 from difo_cli.runfiles.rundir import RunDir
 from difo_cli.workflows import training
 from difo_cli.workflows.spec import resolve
-
-TIMING = {"wall_s", "train/steps_per_s"}
 
 
 def test_critic_loss_matches_hand_computation() -> None:
@@ -236,7 +235,7 @@ def test_sine_run_stores_no_env_reward_and_logs_the_true_return(
 
 
 def comparable(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    return [{k: v for k, v in r.items() if k not in TIMING} for r in rows]
+    return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
 
 
 def same(a: Any, b: Any) -> bool:

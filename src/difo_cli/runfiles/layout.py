@@ -31,6 +31,13 @@ APPENDED = (METRICS, EVAL, LOG)  # written a line at a time: a copy takes their 
 
 EVAL_COLUMNS = ("return_mean", "return_std", "success_rate", "length_mean", "wall_s")
 PROGRESS_COLUMNS = ("env_steps", "batches")  # what a run counts: env steps, or BC's batches
+TIMING_COLUMNS = frozenset({"wall_s", "train/steps_per_s"})  # all two runs of one seed may differ in
+
+
+def untimed(rows: list[dict[str, Any]]) -> list[str]:
+    """Logged rows without their :data:`TIMING_COLUMNS`, as JSON text (NaN equal to NaN): what two
+    runs of one seed agree on row by row."""
+    return [json.dumps({k: v for k, v in r.items() if k not in TIMING_COLUMNS}, sort_keys=True) for r in rows]
 
 
 def damaged(path: Path, what: str) -> RunError:
