@@ -231,10 +231,10 @@ def committed_sine(tmp_path: Path) -> tuple[Path, list[str]]:
     return committed, extra
 
 
-def test_a_sweep_on_a_replaced_machine_restores_the_finished_runs_it_needs_no_further(tmp_path: Path) -> None:
-    """``--restore-from docs/results``: a finished copy of record at the sweep's budget is put
-    back and skipped; one the sweep takes further, or one that stopped short, has no resume
-    point in its copy and is trained again, and the output says why."""
+def test_a_sweep_on_a_replaced_machine_restores_the_finished_runs_from_their_copies(tmp_path: Path) -> None:
+    """``--restore-from docs/results``: a finished copy of record is put back and skipped (also
+    where a later point takes it further: that point trains it again, see below); one that
+    stopped short has no resume point in its copy and is trained again, and the output says why."""
     import subprocess
 
     from test_launch import difo
@@ -244,8 +244,7 @@ def test_a_sweep_on_a_replaced_machine_restores_the_finished_runs_it_needs_no_fu
     committed, extra = committed_sine(tmp_path)
     later = spec_at(tmp_path, 256, 384)
     found = committed_runs(grid_points(load_spec(later), later, tuple(extra)), tmp_path / "runs", committed)
-    assert [(c.seed, c.why is None) for c in found] == [(0, False), (1, False)]
-    assert "a later point takes it to 384" in str(found[0].why)
+    assert [(c.seed, c.why is None) for c in found] == [(0, True), (1, False)]
     assert "stopped at 256 of 512" in str(found[1].why)
 
     runs, spec = tmp_path / "runs", spec_at(tmp_path, 256)
@@ -266,20 +265,49 @@ def test_a_sweep_on_a_replaced_machine_restores_the_finished_runs_it_needs_no_fu
     assert by_seed[1].status() == "finished" and (by_seed[1].path / "checkpoints").is_dir()  # trained here
 
 
-def test_a_sweep_refuses_to_extend_a_finished_run_that_has_no_resume_point(tmp_path: Path) -> None:
-    """A copy of record put back by hand (no checkpoints) that a later point would extend: the
-    sweep says so before anything runs, and --status shows it, instead of a failed job."""
+def test_a_finished_run_with_no_resume_point_is_trained_again_where_a_later_point_extends_it(
+        tmp_path: Path) -> None:
+    """A copy of record put back (no checkpoints) that a later point would extend: it stays, as
+    the run of the points it reached, and the later point trains the seed again from the start
+    to its budget, in a run of its own; stopped on the way, that newer run is the one resumed."""
+    import subprocess
+
+    from test_launch import difo
+
+    from difo_cli.launching.sweeps import load_spec, plan
+
     committed, extra = committed_sine(tmp_path)
     runs = tmp_path / "runs"
     shutil.copytree(committed / "sine", runs)
     spec = spec_at(tmp_path, 256, 384)
     sets_ = [a for o in extra for a in ("--set", o)]
-    assert_refused(["sweep", str(spec), "--runs", str(runs), "--datasets", str(DATASETS), *sets_],
-                   "finished, with no resume point (checkpoints/resume/), so the point at 384 cannot "
-                   "extend it", (tmp_path,))
+    (copy,) = (p.parent for p in runs.glob("*/*s0*/meta.json"))
+    planned = plan(load_spec(spec), spec, runs, tuple(extra))
+    assert [(p.action, p.seed, p.again, p.after) for p in planned] == [
+        ("skip", 0, None, None), ("train", 1, None, None), ("train", 0, copy, None), ("extend", 1, None, 1)]
     shown = CliRunner().invoke(app, ["sweep", str(spec), "--status", "--runs", str(runs), *sets_],
                                env={"COLUMNS": "250"})
     assert shown.exit_code == 0, shown.output
-    assert "cannot extend to 384: the finished run has no resume point" in " ".join(shown.output.split())
+    said = " ".join(shown.output.split())
+    assert (f"train again from the start to 384: the finished run ({copy.name}) has no resume point to "
+            "extend it from") in said
+    assert "1 finished, 1 stopped, 2 pending of 4 points" in said  # seed 1: its copy, stopped short
+
+    done = subprocess.run([*difo("sweep", str(spec), "--jobs", "2", "--runs", str(runs), "--datasets",
+                                 str(DATASETS)), *sets_],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600,
+                          env={**__import__("os").environ, "COLUMNS": "250"})
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "4 runs: 3 to run (0 resumed, 1 extended), 1 finished already" in done.stdout
+    old, new = sorted(p.parent for p in runs.glob("*/*s0*/meta.json"))
+    assert old == copy and RunDir(old).metrics() == RunDir(committed / "sine" / copy.parent.name
+                                                            / copy.name).metrics()  # kept as it was
+    assert RunDir(new).status() == "finished" and RunDir(new).recipe().budget.env_steps == 384
+    assert [r["env_steps"] for r in RunDir(new).metrics()] == list(range(64, 385, 64))
+    assert [p.action for p in plan(load_spec(spec), spec, runs, tuple(extra))] == ["skip"] * 4
+
+    RunDir(new).update_meta(status="stopped")  # as if stopped on its way: the newer run goes on
+    assert [(p.action, p.run) for p in plan(load_spec(spec), spec, runs, tuple(extra))][::2] == [
+        ("skip", copy), ("resume", new)]
     assert_refused(["sweep", str(spec), "--dry-run", "--restore-from", str(committed), "--runs", str(runs)],
                    "--restore-from writes runs; give it without --status and --dry-run", (tmp_path,))

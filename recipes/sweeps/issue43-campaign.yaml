@@ -9,7 +9,9 @@
 #   difo sweep recipes/sweeps/issue43-campaign.yaml --status --runs $HOME/difo-runs/campaign  # where it stands
 #   difo copy-results $HOME/difo-runs/campaign --to docs/results    # before each commit
 # On a machine that lost $HOME/difo-runs, add --restore-from docs/results to the first command:
-# the finished runs no later point extends are put back from their committed copies and skipped.
+# the finished runs are put back from their committed copies and their points skipped; a later
+# point that extends one of them (rows 4 and 6) trains that seed again from the start when its
+# turn comes, since a copy keeps no resume point.
 # Run it from a clone of its own (with its own venv), not the checkout being worked on: the
 # sweep's workers are spawned processes that import difo when they start, so an edit in
 # progress would reach the runs started after it.

@@ -223,7 +223,6 @@ def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where,
     """Plan the sweep, print the plan, and (unless ``dry_run``) run what is not finished, after
     putting back the copies of record ``restore_from`` holds of finished runs."""
     from difo_cli.launching.sweeps import (
-        check_extensible,
         check_not_swept,
         committed_runs,
         grid_points,
@@ -244,7 +243,6 @@ def run_sweep(spec_path: Path, sets: list[str], dry_run: bool, where: Where,
     if dry_run:  # a dry run may plan a sweep whose demos are still to be collected, or that runs
         _print_plan(spec.name, points, todo)
         return
-    check_extensible(todo)
     check_before_launch([pt.recipe for pt in todo if (pt.recipe.name, pt.seed) not in restored],
                         where.datasets)
     with hold(where.runs, [pt.recipe.name for pt in points]):  # a second sweep of them is refused
@@ -308,8 +306,9 @@ def print_sweep_status(spec_path: Path, sets: list[str], where: Where) -> None:
 def _next_action(pt: SweepPoint) -> str:
     """What the next ``difo sweep`` of the spec does with this point."""
     to = f" to {pt.recipe.budget.total:,}" if pt.budget is not None or pt.action == "extend" else ""
-    if pt.no_resume_point:
-        return f"cannot extend{to}: the finished run has no resume point (move it out to train it again)"
+    if pt.again is not None:
+        return (f"train again from the start to {pt.recipe.budget.total:,}: the finished run "
+                f"({pt.again.name}) has no resume point to extend it from")
     return {"skip": "skip (at or past its budget)", "running": "wait: a sweep is training it",
             "train": "train a new run", "resume": f"resume{to} from its resume point",
             "extend": f"extend{to}" + (f" once line {pt.after + 1} has finished" if pt.after is not None

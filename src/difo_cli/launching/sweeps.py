@@ -82,7 +82,9 @@ class SweepPoint:
     """One run of the sweep and what the sweep does with it: ``train`` a new run; ``resume`` a
     stopped one (to this point's budget); ``extend`` a finished one to this point's larger
     budget, ``run``, or, when ``after`` is set, the run that point (an index into the plan)
-    trains; ``skip`` one that is at or past this point's budget."""
+    trains; ``skip`` one that is at or past this point's budget. A finished run with no resume
+    point (a copy of record put back) is not extended but trained again from the start,
+    ``train`` with ``again`` naming it; it stays, as the run of the points it reached."""
 
     recipe: Recipe
     seed: int
@@ -91,7 +93,7 @@ class SweepPoint:
     run: Path | None = None
     after: int | None = None
     new_budget: bool = False  # the run goes on to this point's budget, not its recipe's
-    no_resume_point: bool = False  # ``extend`` of a finished run that has none: it cannot be done
+    again: Path | None = None  # ``train``: the finished run with no resume point to extend it from
 
     @property
     def budget(self) -> tuple[str, int] | None:
@@ -195,7 +197,9 @@ def plan(spec: SweepSpec, spec_path: Path, runs_root: Path, extra: tuple[str, ..
 class _Chain:
     """The run of one (recipe name, seed) as the plan goes through its points: the run there is,
     the budget its recipe (or the last point planned for it) gives, how far it got, and whether
-    it has finished there."""
+    it has finished there; and ``covering``, a finished run with no resume point that a later
+    point could not extend, so trained again from the start: it still serves the points up to
+    its own budget."""
 
     run: RunDir | None
     target: int
@@ -203,25 +207,32 @@ class _Chain:
     finished: bool
     index: int | None = None  # the point of the plan that trains, resumes or extends it last
     running: bool = False
-    extendable: bool = True  # a finished run has the resume point an extension goes on from
+    covering: RunDir | None = None
 
     @classmethod
     def of(cls, runs: list[RunDir], recipe: Recipe, seed: int, running_ok: bool = False) -> _Chain:
+        """The run a sweep goes on with: the newest, running, finished or with a resume point.
+        An extension keeps its run's folder, so a run begun after the newest finished one is
+        that one trained again to a larger budget (it had no resume point), and the finished
+        one covers the points up to its budget."""
         running = [r for r in runs if r.status() == "running"]
+        finished = [r for r in runs if r.status() == "finished"]
+        done = _same_recipe(finished[-1], recipe) if finished else None
+        later = [r for r in runs if done is None or r.path.name > done.path.name]
         if running and running_ok:
             run = _same_recipe(running[-1], recipe)
-            return cls(run, run.recipe().budget.total, run.progress(), False, running=True)
-        finished = [r for r in runs if r.status() == "finished"]
-        resumable = [r for r in runs if r.status() in ("stopped", "failed") and r.has_resume_point()]
-        if finished and not running:
-            run = _same_recipe(finished[-1], recipe)
-            total = run.recipe().budget.total
-            return cls(run, total, total, True, extendable=run.has_resume_point())
+            newer = done is not None and run.path.name > done.path.name
+            return cls(run, run.recipe().budget.total, run.progress(), False, running=True,
+                       covering=done if newer else None)
         if running:
             raise RunError(f"{recipe.name} seed {seed} is running already; wait for it or stop it")
+        resumable = [r for r in later if r.status() in ("stopped", "failed") and r.has_resume_point()]
         if resumable:
             run = _same_recipe(resumable[-1], recipe)
-            return cls(run, run.recipe().budget.total, run.progress(), False)
+            return cls(run, run.recipe().budget.total, run.progress(), False, covering=done)
+        if done is not None:
+            total = done.recipe().budget.total
+            return cls(done, total, total, True)
         return cls(None, 0, 0, False)
 
     def past(self, total: int) -> bool:
@@ -233,6 +244,8 @@ class _Chain:
 
     def next_point(self, recipe: Recipe, seed: int, overrides: tuple[str, ...], index: int) -> SweepPoint:
         total = recipe.budget.total
+        if self.covering is not None and self.covering.recipe().budget.total >= total:
+            return SweepPoint(recipe, seed, overrides, "skip", self.covering.path)
         path = None if self.run is None else self.run.path
         if self.past(total):
             return SweepPoint(recipe, seed, overrides, "skip", path)
@@ -243,21 +256,14 @@ class _Chain:
             point = SweepPoint(recipe, seed, overrides, "extend", after=self.index, new_budget=True)
         elif self.run is None:
             point = SweepPoint(recipe, seed, overrides, "train")
+        elif self.finished and not self.run.has_resume_point():
+            point = SweepPoint(recipe, seed, overrides, "train", again=self.run.path)
+            self.covering = self.run
         else:
             point = SweepPoint(recipe, seed, overrides, "extend" if self.finished else "resume", path,
-                               new_budget=self.target != total, no_resume_point=not self.extendable)
+                               new_budget=self.target != total)
         self.target, self.index = total, index
         return point
-
-
-def check_extensible(todo: Iterable[SweepPoint]) -> None:
-    """Refuse, before anything runs, a sweep that would extend a finished run without a resume
-    point (its checkpoints deleted, or a copy of record put back): it would fail once launched."""
-    for pt in todo:
-        if pt.no_resume_point and pt.run is not None:
-            raise RunError(f"{pt.run}: finished, with no resume point (checkpoints/resume/), so the "
-                           f"point at {pt.recipe.budget.total:,} cannot extend it; move it out of "
-                           f"{pt.run.parent} to train seed {pt.seed} again from the start")
 
 
 @dataclass(frozen=True)
@@ -276,16 +282,13 @@ def committed_runs(grid: list[GridPoint], runs_root: Path, committed: Path) -> l
     """The copies of record (``difo copy-results``: small files, no checkpoints) under
     ``<committed>/<task>/<name>/`` of the runs a sweep has points for and the runs root has not
     (a machine replaced, its run directories gone): per recipe name and seed, the newest finished
-    copy is restored when it ran the recipe the sweep gives now to at least every budget the sweep
-    gives it, so the sweep skips it instead of training it again. A copy that stopped short, or
-    that a later point extends, has no resume point to go on from; it stays where it is."""
-    chains: dict[tuple[str, int], tuple[Recipe, int]] = {}
-    for recipe, _, seeds in grid:
-        for seed in seeds:
-            _, budget = chains.get((recipe.name, seed), (recipe, 0))
-            chains[(recipe.name, seed)] = recipe, max(budget, recipe.budget.total)
+    copy is restored when it ran the recipe the sweep gives now, so the sweep skips the points it
+    has reached instead of training it again; a later point that takes it further finds no
+    resume point in it and trains that run again from the start when its turn comes. A copy that
+    stopped short has no resume point to go on from; it stays where it is."""
+    chains = {(recipe.name, seed): recipe for recipe, _, seeds in grid for seed in seeds}
     out = []
-    for (name, seed), (recipe, budget) in chains.items():
+    for (name, seed), recipe in chains.items():
         if _runs_by_seed(runs_root / name).get(seed):
             continue
         copies = _runs_by_seed(committed / recipe.task / name).get(seed, [])
@@ -300,9 +303,6 @@ def committed_runs(grid: list[GridPoint], runs_root: Path, committed: Path) -> l
             why = f"it ran another recipe than the sweep now gives (keys {', '.join(changed[:3])})"
         elif state != "finished":
             why = f"{state} at {reached:,} of {ran.budget.total:,}, and a copy keeps no resume point"
-        elif ran.budget.total < budget:
-            why = (f"finished at {reached:,}; a later point takes it to {budget:,}, and a copy keeps no "
-                   "resume point to extend it from")
         out.append(CommittedRun(name, seed, copy, target, why))
     return out
 
@@ -435,7 +435,7 @@ def status(points: list[SweepPoint], runs_root: Path, committed: Path | None = N
         if pt.after is not None:  # it starts where the point before it leaves the run
             progress = points[pt.after].recipe.budget.total
         state: Any = "pending"
-        if run is not None and (pt.action != "extend" or pt.after is None):
+        if run is not None and (pt.action != "extend" or pt.after is None) and pt.again is None:
             found_state = run.status()
             state = found_state if found_state in PointStatus.STATES else "pending"
         rate = run.recent_rate() if run is not None and state != "pending" else None
