@@ -286,11 +286,12 @@ def test_a_finished_run_with_no_resume_point_is_trained_again_where_a_later_poin
     assert [(p.action, p.seed, p.again, p.after) for p in planned] == [
         ("skip", 0, None, None), ("train", 1, None, None), ("train", 0, copy, None), ("extend", 1, None, 1)]
     shown = CliRunner().invoke(app, ["sweep", str(spec), "--status", "--runs", str(runs), *sets_],
-                               env={"COLUMNS": "250"})
+                               env={"COLUMNS": "120"})
     assert shown.exit_code == 0, shown.output
     said = " ".join(shown.output.split())
-    assert (f"train again from the start to 384: the finished run ({copy.name}) has no resume point to "
-            "extend it from") in said
+    cell = "".join(c for c in shown.output if not c.isspace() and c != "│")  # a wrapped cell, joined
+    assert "".join(f"train again from the start to 384: the finished run ({copy.name}) has no resume "
+                   "point to extend it from".split()) in cell
     assert "1 finished, 1 stopped, 2 pending of 4 points" in said  # seed 1: its copy, stopped short
 
     done = subprocess.run([*difo("sweep", str(spec), "--jobs", "2", "--runs", str(runs), "--datasets",
