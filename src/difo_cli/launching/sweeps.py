@@ -218,12 +218,11 @@ class _Chain:
         running = [r for r in runs if r.status() == "running"]
         finished = [r for r in runs if r.status() == "finished"]
         done = _same_recipe(finished[-1], recipe) if finished else None
-        later = [r for r in runs if done is None or r.path.name > done.path.name]
+        later = [r for r in runs if _begun_after(r, done)]
         if running and running_ok:
             run = _same_recipe(running[-1], recipe)
-            newer = done is not None and run.path.name > done.path.name
             return cls(run, run.recipe().budget.total, run.progress(), False, running=True,
-                       covering=done if newer else None)
+                       covering=done if _begun_after(run, done) else None)
         if running:
             raise RunError(f"{recipe.name} seed {seed} is running already; wait for it or stop it")
         resumable = [r for r in later if r.status() in ("stopped", "failed") and r.has_resume_point()]
@@ -360,6 +359,12 @@ def _differing_keys(a: Recipe, b: Recipe) -> list[str]:
     one, two = flat_keys(a.model_dump(mode="json")), flat_keys(b.model_dump(mode="json"))
     return sorted(k for k in one.keys() | two.keys()
                   if counted(k) and not k.startswith("budget.") and one.get(k) != two.get(k))
+
+
+def _begun_after(run: RunDir, done: RunDir | None) -> bool:
+    """Whether ``run`` was begun after the finished run ``done`` (or there is none): a run's
+    folder name ends in its start time, and the runs of one seed differ only there."""
+    return done is None or run.path.name > done.path.name
 
 
 def _same_recipe(run: RunDir, recipe: Recipe) -> RunDir:
